@@ -1,0 +1,103 @@
+# hydrosph — the user's entry point. Every target works on a fresh machine: it installs
+# what it needs first (Debian packages as root, a Python virtual environment, the solver).
+#
+#   make study [STUDY=dambreak] [PROFILE=quick|full]   run a study and print where its report is
+#   make test                                          everything a machine without GPU can run
+#   make sweep STUDY=...   make report STUDY=...   make bench   make setup   make format
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+STUDY   ?= dambreak
+PROFILE ?= quick
+PYTHON  ?= python3
+VENV    := .venv
+PY      := $(VENV)/bin/python
+JOBS    ?= $(shell nproc)
+# CUDA architectures: one for the test build (fast on 2 cores), several for release.
+CUDA_ARCH_TEST    ?= 90
+CUDA_ARCH_RELEASE ?= 80;90
+HAVE_NVCC := $(shell command -v nvcc >/dev/null 2>&1 && echo yes)
+
+BUILD_CPU  := build/cpu
+BUILD_CUDA := build/cuda
+SOLVER     := $(BUILD_CPU)/hydrosph-solve
+
+.PHONY: help setup system-deps venv core core-cuda test test-core test-python study sweep \
+        report bench format lock clean
+
+help:
+	@sed -n '1,8p' Makefile
+
+# ---------------------------------------------------------------- setup
+build/.system-deps: tools/install-system-deps.sh
+	@mkdir -p build
+	tools/install-system-deps.sh $(if $(filter test,$(MAKECMDGOALS)),--test)
+	@touch $@
+
+system-deps: build/.system-deps
+
+$(VENV)/.installed: requirements.lock pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -r requirements.lock
+	$(PY) -m pip install -q --no-deps -e .
+	@touch $@
+
+venv: $(VENV)/.installed
+
+# The CPU backend (g++ + OpenMP). Configured once, rebuilt incrementally.
+$(BUILD_CPU)/CMakeCache.txt: build/.system-deps
+	cmake -S core -B $(BUILD_CPU) -DCMAKE_BUILD_TYPE=Release -DHYDROSPH_CUDA=OFF
+
+core: $(BUILD_CPU)/CMakeCache.txt
+	cmake --build $(BUILD_CPU) -j $(JOBS)
+
+# The CUDA backend: compiled and linked wherever nvcc exists (it runs only on a GPU).
+$(BUILD_CUDA)/CMakeCache.txt: build/.system-deps
+	cmake -S core -B $(BUILD_CUDA) -DCMAKE_BUILD_TYPE=Release -DHYDROSPH_CUDA=ON \
+	      -DCMAKE_CUDA_ARCHITECTURES="$(CUDA_ARCH_TEST)"
+
+core-cuda: $(BUILD_CUDA)/CMakeCache.txt
+	cmake --build $(BUILD_CUDA) -j $(JOBS)
+
+setup: system-deps venv core
+
+# ---------------------------------------------------------------- tests
+test-core: core
+	cd $(BUILD_CPU) && ctest --output-on-failure -j $(JOBS)
+ifeq ($(HAVE_NVCC),yes)
+	$(MAKE) core-cuda
+endif
+
+test-python: venv core
+	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(PY) -m pytest -q
+
+test: system-deps
+	$(MAKE) test-core
+	$(MAKE) test-python
+
+# ---------------------------------------------------------------- studies
+study: venv core
+	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(VENV)/bin/hydrosph study $(STUDY) --profile $(PROFILE)
+
+sweep: venv core
+	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(VENV)/bin/hydrosph sweep $(STUDY) --profile $(PROFILE)
+
+report: venv
+	$(VENV)/bin/hydrosph report $(STUDY)
+
+bench: venv
+	$(PY) bench/run.py
+
+format: venv
+	$(PY) -m ruff format preprocess postprocess validation workflows studies bench python
+	$(PY) -m ruff check --fix preprocess postprocess validation workflows studies bench python
+	find core -name '*.h' -o -name '*.cpp' -o -name '*.cu' -o -name '*.cuh' | xargs clang-format -i
+
+lock: venv
+	{ echo "# Pinned Python environment for hydrosph (pip freeze of a working install)."; \
+	  echo "# Regenerate: make lock"; $(PY) -m pip freeze --exclude-editable; } > requirements.lock
+
+clean:
+	rm -rf build
