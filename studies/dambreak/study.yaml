@@ -1,0 +1,108 @@
+# SPHERIC Test 2 (Kleefsman et al. 2005, MARIN): 3D dam break against a box.
+# Geometry from /work/shared/reference/scenes.md and the dataset's PROVENANCE.txt.
+# Coordinates: x along the tank from the wall away from the reservoir, y across, z up.
+# Quantities: a bare number is in the unit given in the comment (SI), or write "2 cm".
+title: "SPHERIC Test 2: 3D dam break with an obstacle (Kleefsman et al. 2005)"
+description: >
+  A 0.55 m deep water column (x in [1.992, 3.22] m, full width) released at t = 0 in a
+  3.22 x 1.0 x 1.0 m tank runs over the floor and hits a 0.161 x 0.403 x 0.161 m box.
+validates: >
+  Water heights H1-H4 (gauges) and pressures P1-P4 on the box's wet face against the
+  MARIN measurements of SPHERIC Test 2 (1 kHz); the sweep shows how those errors depend
+  on the particle spacing dp and on the sound-speed factor c0_factor.
+dimension: 3
+
+parameters:
+  tank_length: {default: 3.22, units: m, bounds: [3.0, 4.0], doc: "tank length (x)"}
+  tank_width: {default: 1.0, units: m, bounds: [0.5, 2.0], doc: "tank width (y)"}
+  tank_height:
+    default: 1.0
+    units: m
+    bounds: [0.6, 2.0]
+    doc: "height of the tank walls (open roof); the splash on the far wall stays below"
+  column_length:
+    default: 1.228
+    units: m
+    bounds: [0.5, 2.0]
+    doc: "length of the water column, against the wall at x = tank_length"
+  water_depth: {default: 0.55, units: m, bounds: [0.1, 0.9], doc: "initial column depth H"}
+  box_x0: {default: 0.6635, units: m, bounds: [0.1, 1.5], doc: "box upstream face (x)"}
+  box_length: {default: 0.161, units: m, bounds: [0.05, 0.5], doc: "box size along x"}
+  box_width: {default: 0.403, units: m, bounds: [0.05, 0.9], doc: "box size along y, centred"}
+  box_height: {default: 0.161, units: m, bounds: [0.05, 0.5], doc: "box height"}
+  boundary_layers:
+    type: int
+    default: 3
+    doc: "layers of dynamic boundary particles (>= kernel support 2h/dp = 2.6)"
+
+physics:
+  dp: 0.02               # m, particle spacing (profiles override)
+  hfac: 1.3              # h = hfac * dp (DESIGN.md default)
+  kernel: wendland_c2
+  rho0: 1000.0           # kg/m3
+  c0_factor: 20          # c0 = c0_factor * sqrt(|g| * depth_ref): 46 m/s, 14x sqrt(2 g H)
+  depth_ref: water_depth # the parameter above
+  gravity: [0.0, 0.0, -9.81]  # m/s2
+  viscosity: artificial
+  alpha: 0.02            # Monaghan artificial viscosity (report: 0.01-0.1)
+  density_diffusion: molteni_colagrossi2009
+  delta: 0.1
+  boundary: dbc
+  integrator: predictor_corrector
+  cfl: 0.3
+
+time:
+  end: 6.0               # s; the lab record is 7.4 s, the impact and return wave are in 6 s
+  output_interval: 0.1   # s between particle frames
+  probe_interval: 0.005  # s between probe samples (lab: 0.001 s)
+
+probes:
+  # Height gauges on the centre line (the drawing gives no y; Lethe uses 0.5 m).
+  gauges:
+    H1: {x: 0.496, y: 0.5, z_min: 0.0, z_max: 1.0}
+    H2: {x: 0.992, y: 0.5, z_min: 0.0, z_max: 1.0}
+    H3: {x: 1.488, y: 0.5, z_min: 0.0, z_max: 1.0}
+    H4: {x: 2.638, y: 0.5, z_min: 0.0, z_max: 1.0}
+  # Pressure sensors on the box's wet face x = 0.8245 m, 0.176 m from one side (y 0.4715).
+  points:
+    P1: [0.8245, 0.4715, 0.021]
+    P2: [0.8245, 0.4715, 0.061]
+    P3: [0.8245, 0.4715, 0.101]
+    P4: [0.8245, 0.4715, 0.141]
+
+lab_data:
+  spheric2:
+    dataset: spheric2
+    file: data:spheric2_kleefsman2005/test_case_2_exp_data.dat
+    provenance: data:spheric2_kleefsman2005/PROVENANCE.txt
+    compare: {H1: H1, H2: H2, H3: H3, H4: H4, P1: P1, P2: P2, P3: P3, P4: P4}
+    note: "file columns H1/H3 are swapped (PROVENANCE.txt); hydrosph.validation swaps them back"
+
+# Convergence in dp and sensitivity to the sound speed (profiles give their own values).
+sweep:
+  grid:
+    physics.c0_factor: [10, 20]
+    physics.dp: [0.02, 0.01]
+
+profiles:
+  quick:
+    note: >
+      Quick profile: coarse dp = 0.045 m (about 25 000 particles) and an end time of
+      1.5 s instead of 6 s, so that it runs on 2 CPU cores in minutes. The P1-P4 impact
+      (0.4-0.46 s) and the wetting of H1-H3 lie inside 1.5 s; the return wave does not.
+    backend: cpu
+    physics: {dp: 0.045, c0_factor: 15}
+    time: {end: 1.5, output_interval: 0.25, probe_interval: 0.01}
+    sweep:
+      grid:
+        physics.c0_factor: [10, 15]
+        physics.dp: [0.05, 0.045]
+  full:
+    note: "Full profile: dp = 0.01 m (about 1.4 M particles), 6 s, on the GPU."
+    backend: auto
+    physics: {dp: 0.01}
+    execution: {runtime_min: 720, mem_mb: 16000}
+    sweep:
+      grid:
+        physics.c0_factor: [10, 20, 40]
+        physics.dp: [0.02, 0.01, 0.0075]

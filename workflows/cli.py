@@ -1,0 +1,156 @@
+"""The ``hydrosph`` command line.
+
+    hydrosph study NAME [--profile quick|full] [--set key=value ...]   one run + report
+    hydrosph sweep NAME [--profile ...]                                the sweep + report
+    hydrosph report NAME                                               rebuild the report
+    hydrosph list                                                      the studies
+    hydrosph check NAME [--profile ...] [--sweep]                      validate, list runs
+    hydrosph stage {preprocess,solve,postprocess,validate} RUN_DIR     (used by Snakemake)
+
+Exit status: 0 all runs ok and the report written; 1 some run failed (the report still
+lists it with its message); 2 the study was refused (nothing ran).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .stages import STAGES
+from .yamlsrc import StudyError
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("name", help="study folder name under studies/ (or a path to one)")
+    p.add_argument("--profile", default="quick", help="profile overlay (default: quick)")
+    p.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a value: physics.dp=0.02, time.end=1.0, or a scene parameter H=0.3",
+    )
+
+
+def _run_opts(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--executor", choices=("local", "slurm"), default="local")
+    p.add_argument("--site-profile", type=Path, help="Snakemake Slurm profile folder")
+    p.add_argument("--jobs", type=int, help="Slurm: jobs in flight at once")
+    p.add_argument("--cores", type=int, help="local: CPU cores to use (default: all)")
+    p.add_argument("--runs-dir", type=Path, help="default: $HYDROSPH_RUNS or ./runs")
+    p.add_argument("--reports-dir", type=Path, help="default: $HYDROSPH_REPORTS or ./reports")
+    p.add_argument("--max-steps", type=int, help="stop each solve after N steps (smoke test)")
+    p.add_argument("--retry-failed", action="store_true", help="redo runs that failed")
+    p.add_argument("--no-progress", action="store_true", help="no progress display")
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hydrosph", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    for cmd, doc in (("study", "run a study (one run) and its report"), ("sweep", "run a sweep")):
+        p = sub.add_parser(cmd, help=doc)
+        _common(p)
+        _run_opts(p)
+    p = sub.add_parser("report", help="build the report over a study's last runs")
+    p.add_argument("name")
+    p.add_argument("--runs-dir", type=Path)
+    p.add_argument("--reports-dir", type=Path)
+    sub.add_parser("list", help="list the studies")
+    p = sub.add_parser("check", help="validate a study and list its runs")
+    _common(p)
+    p.add_argument("--sweep", action="store_true")
+    p = sub.add_parser("stage", help="run one stage in a run directory (used by Snakemake)")
+    p.add_argument("stage", choices=STAGES)
+    p.add_argument("run_dir", type=Path)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except StudyError as exc:
+        print("hydrosph: study refused, nothing ran:", file=sys.stderr)
+        for problem in exc.problems:
+            print(f"  {problem}", file=sys.stderr)
+        return 2
+
+
+def _dispatch(args) -> int:
+    if args.command == "stage":
+        from .stages import run_stage  # noqa: PLC0415
+
+        return run_stage(args.stage, args.run_dir)
+    if args.command == "list":
+        from .study import list_studies, load_study  # noqa: PLC0415
+
+        for name in list_studies():
+            try:
+                s = load_study(name).study
+                print(f"{name:12s} {s.title}")
+            except StudyError as exc:
+                print(f"{name:12s} (invalid: {exc.problems[0]})")
+        return 0
+    if args.command == "check":
+        from .engine import missing_features  # noqa: PLC0415
+        from .study import load_study  # noqa: PLC0415
+
+        loaded = load_study(args.name, args.profile, args.sets)
+        runs = loaded.runs(args.sweep)
+        print(f"{loaded.name} [{loaded.profile}]: {loaded.study.title}: {len(runs)} run(s)")
+        for run in runs:
+            print(f"  {run.run_id}")
+        missing = missing_features(loaded)
+        if missing:
+            print(f"  cannot run yet: solver lacks {', '.join(missing)}")
+        return 0
+    if args.command == "report":
+        from .engine import make_report  # noqa: PLC0415
+
+        html, records = make_report(args.name, args.runs_dir, args.reports_dir)
+        _print_summary(records, html)
+        return 0 if all(r["status"] == "ok" for r in records) else 1
+    from .engine import run_study  # noqa: PLC0415
+
+    outcome = run_study(
+        args.name,
+        profile=args.profile,
+        sets=tuple(args.sets),
+        sweep=args.command == "sweep",
+        executor=args.executor,
+        site_profile=args.site_profile,
+        jobs=args.jobs,
+        cores=args.cores,
+        runs_dir=args.runs_dir,
+        reports_dir=args.reports_dir,
+        max_steps=args.max_steps,
+        retry_failed=args.retry_failed,
+        progress=not args.no_progress,
+    )
+    if outcome.returncode != 0 or outcome.report is None:
+        print(
+            f"hydrosph: the workflow stopped (exit {outcome.returncode}); see {outcome.log}",
+            file=sys.stderr,
+        )
+        if outcome.log and outcome.log.exists():
+            tail = outcome.log.read_text(encoding="utf-8", errors="replace").splitlines()[-30:]
+            print("\n".join(tail), file=sys.stderr)
+        return 1
+    _print_summary(outcome.runs, outcome.report)
+    return 0 if not outcome.failed else 1
+
+
+def _print_summary(records, html) -> None:
+    for r in records:
+        if r["status"] == "ok":
+            print(f"  ok      {r['run_id']}")
+        else:
+            print(f"  FAILED  {r['run_id']}: {r['message']}")
+    failed = sum(1 for r in records if r["status"] != "ok")
+    print(f"{len(records) - failed}/{len(records)} runs ok. Report: {html}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,356 @@
+"""The study schema (pydantic): what ``studies/<name>/study.yaml`` may contain.
+
+A study is a *base* plus small *profile overlays* (OpenFOAM style): the overlay is merged
+into the base and the result is validated as a whole, so a profile cannot smuggle in a
+key or a value the base would refuse. Every quantity takes a bare number in its SI unit or
+a string "<number> <unit>" (see :mod:`hydrosph.workflows.units`).
+
+The physics and time sections map one-to-one onto the ``/config`` attributes of case.h5
+(docs/formats.md); :func:`config_attributes` does that mapping and derives c0 and h.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from functools import partial
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from .units import UNITS, to_si
+
+
+def _q(unit: str):
+    return BeforeValidator(partial(to_si, unit=unit))
+
+
+Length = Annotated[float, _q("m")]
+Time_ = Annotated[float, _q("s")]
+Speed = Annotated[float, _q("m/s")]
+Accel = Annotated[float, _q("m/s2")]
+KinVisc = Annotated[float, _q("m2/s")]
+Density = Annotated[float, _q("kg/m3")]
+Vec3 = tuple[Length, Length, Length]
+
+#: Solver features beyond the version-1 solver (docs/formats.md) that a study may need.
+#: A study that lists one the solver does not provide is refused before any run starts.
+SolverFeature = Literal[
+    "lj_planes",  # frictionless Lennard-Jones repulsive planes (/planes)
+    "lj_boundary_particles",  # boundary particles with a Lennard-Jones force
+    "inlets",  # pseudo-inlets that spawn particles and impose a velocity (/inlets)
+    "outlets",  # particle-deleting outlet zones (/outlets)
+    "sps_turbulence",  # sub-particle-scale turbulence model
+    "moving_bodies",  # prescribed-motion or floating bodies (/bodies, /motions)
+    "mpi",  # several ranks
+]
+
+
+class Strict(BaseModel):
+    # Unknown keys are refused: a typo must never be silently ignored.
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Parameter(Strict):
+    """A parameter of the scene, read by scene.py as ``p.<name>``."""
+
+    doc: str = Field(min_length=3, description="what the parameter is (shown in the report)")
+    type: Literal["float", "int", "bool", "str"] = "float"
+    units: str | None = Field(None, description="SI unit of the value; '1' if dimensionless")
+    bounds: tuple[float, float] | None = None
+    choices: list[str] | None = None
+    default: Any
+
+    @field_validator("units")
+    @classmethod
+    def _known_units(cls, v):
+        if v is not None and v not in UNITS:
+            raise ValueError(f"unknown unit {v!r}; expected one of {', '.join(UNITS)}")
+        return v
+
+    @field_validator("bounds", mode="before")
+    @classmethod
+    def _bounds_in_units(cls, v, info: ValidationInfo):
+        units = info.data.get("units")
+        if v is None or units is None:
+            return v
+        if not isinstance(v, list | tuple) or len(v) != 2:
+            raise ValueError("expected [lower, upper]")
+        lo, hi = (to_si(x, units) for x in v)
+        if lo > hi:
+            raise ValueError(f"expected lower <= upper, got [{lo:g}, {hi:g}]")
+        return (lo, hi)
+
+    @field_validator("default", mode="before")
+    @classmethod
+    def _check_default(cls, v, info: ValidationInfo):
+        kind = info.data.get("type", "float")
+        units = info.data.get("units")
+        if kind == "float":
+            if units is None:
+                raise ValueError("a float parameter needs 'units' ('1' if dimensionless)")
+            x = to_si(v, units)
+        elif kind == "int":
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ValueError(f"expected an integer, got {v!r}")
+            x = v
+        elif kind == "bool":
+            if not isinstance(v, bool):
+                raise ValueError(f"expected true or false, got {v!r}")
+            return v
+        else:
+            if not isinstance(v, str):
+                raise ValueError(f"expected a string, got {v!r}")
+            choices = info.data.get("choices")
+            if choices and v not in choices:
+                raise ValueError(f"expected one of {choices}, got {v!r}")
+            return v
+        bounds = info.data.get("bounds")
+        if bounds is not None and not bounds[0] <= x <= bounds[1]:
+            raise ValueError(
+                f"{x:g} {units or ''} is out of bounds; expected {bounds[0]:g} <= value <= "
+                f"{bounds[1]:g} {units or ''}".replace("  ", " ")
+            )
+        return x
+
+
+class Physics(Strict):
+    """Numerics and physics; names follow /config of case.h5 where they exist there."""
+
+    dp: Annotated[Length, Field(gt=0)]
+    hfac: float = Field(1.3, ge=1.0, le=2.5, description="h = hfac * dp")
+    kernel: Literal["wendland_c2", "cubic_spline"] = "wendland_c2"
+    rho0: Annotated[Density, Field(gt=0)] = 1000.0
+    gamma: float = Field(7.0, gt=0)
+    c0: Annotated[Speed, Field(gt=0)] | None = None
+    c0_factor: float | None = Field(None, gt=0, le=200)
+    depth_ref: Annotated[Length, Field(gt=0)] | str | None = None
+    gravity: Vec3 = (0.0, 0.0, -9.81)
+    viscosity: Literal["artificial", "laminar"] = "artificial"
+    alpha: float | None = Field(None, ge=0, le=1)
+    nu: Annotated[KinVisc, Field(ge=0)] | None = None
+    density_diffusion: Literal["none", "molteni_colagrossi2009", "fourtakas2019"] = (
+        "molteni_colagrossi2009"
+    )
+    delta: float | None = Field(None, ge=0, le=1)
+    boundary: Literal["dbc", "lennard_jones"] = "dbc"
+    boundary_friction: Literal["full", "no_tangential", "no_viscous"] = "full"
+    integrator: Literal["predictor_corrector", "symplectic"] = "predictor_corrector"
+    cfl: float = Field(0.3, gt=0, le=1)
+    dt_force_factor: float = Field(0.25, gt=0, le=1)
+    dt_viscous_factor: float = Field(0.125, gt=0, le=1)
+    dt_fixed: Annotated[Time_, Field(ge=0)] = 0.0
+    periodic: tuple[bool, bool, bool] = (False, False, False)
+    max_speed: Annotated[Speed, Field(gt=0)] | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if (self.c0 is None) == (self.c0_factor is None):
+            raise ValueError("give exactly one of c0 (m/s) or c0_factor (with depth_ref)")
+        if self.c0_factor is not None and self.depth_ref is None:
+            raise ValueError("c0_factor needs depth_ref: c0 = c0_factor * sqrt(|g| depth_ref)")
+        if self.viscosity == "artificial" and self.alpha is None:
+            raise ValueError("viscosity 'artificial' needs alpha (0.01-0.1)")
+        if self.viscosity == "laminar" and self.nu is None:
+            raise ValueError("viscosity 'laminar' needs nu in m2/s (water: 1e-6)")
+        if self.density_diffusion != "none" and self.delta is None:
+            raise ValueError(f"density_diffusion {self.density_diffusion!r} needs delta (0.1)")
+        return self
+
+
+class Time(Strict):
+    end: Annotated[Time_, Field(gt=0)]
+    output_interval: Annotated[Time_, Field(ge=0)]
+    probe_interval: Annotated[Time_, Field(gt=0)]
+    checkpoint_interval: Annotated[Time_, Field(ge=0)] = 0.0
+
+
+class Gauge(Strict):
+    x: Length
+    y: Length = 0.0
+    z_min: Length
+    z_max: Length
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.z_max <= self.z_min:
+            raise ValueError(f"expected z_max > z_min, got {self.z_min:g} .. {self.z_max:g} m")
+        return self
+
+
+class ForceProbe(Strict):
+    group: int = Field(ge=0, description="particle group set by scene.py")
+    center: Vec3 = (0.0, 0.0, 0.0)
+
+
+class Probes(Strict):
+    gauges: dict[str, Gauge] = {}
+    points: dict[str, Vec3] = {}
+    forces: dict[str, ForceProbe] = {}
+
+
+class LabLink(Strict):
+    """A laboratory data set the validation stage compares the run with."""
+
+    file: str = Field(description="'data:<folder>/<file>' (shared data) or relative to the study")
+    dataset: str = Field(description="name hydrosph.validation knows the file by")
+    provenance: str | None = None
+    compare: dict[str, str] = Field(
+        default_factory=dict, description="simulated probe name -> lab column name"
+    )
+    note: str | None = None
+
+
+class Execution(Strict):
+    """How runs are executed; it does not change results, so it is not part of params.json."""
+
+    threads: int | None = Field(None, ge=1, description="CPU threads per solve (None: all)")
+    ranks: int = Field(1, ge=1)
+    runtime_min: int = Field(60, ge=1, description="Slurm wall-time limit of one run")
+    mem_mb: int = Field(4000, ge=100)
+    max_steps: int | None = Field(None, ge=1, description="stop the solver after N steps")
+
+
+class Sweep(Strict):
+    """Parameter sets: the Cartesian product of ``grid`` times the rows of ``zip``."""
+
+    grid: dict[str, list[Any]] = {}
+    zip: dict[str, list[Any]] = {}
+
+    @model_validator(mode="after")
+    def _shape(self):
+        for section in ("grid", "zip"):
+            for key, values in getattr(self, section).items():
+                if len(values) == 0:
+                    raise ValueError(
+                        f"sweep.{section}.{key} is an empty list: the sweep expands to "
+                        "nothing; expected at least one value"
+                    )
+        lengths = {k: len(v) for k, v in self.zip.items()}
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"sweep.zip lists must have the same length, got {lengths}")
+        both = set(self.grid) & set(self.zip)
+        if both:
+            raise ValueError(f"keys in both grid and zip: {sorted(both)}")
+        if not self.grid and not self.zip:
+            raise ValueError("the sweep expands to nothing; expected grid or zip entries")
+        return self
+
+
+_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+class Study(Strict):
+    """A resolved study (base with one profile applied)."""
+
+    title: str
+    description: str
+    validates: str = Field(description="what this study checks, and against what")
+    dimension: Literal[2, 3]
+    backend: Literal["auto", "cpu", "cuda"] = "auto"
+    requires: list[SolverFeature] = []
+    inputs: list[str] = Field(default_factory=list, description="files scene.py reads")
+    parameters: dict[str, Parameter] = {}
+    physics: Physics
+    time: Time
+    probes: Probes = Probes()
+    lab_data: dict[str, LabLink] = {}
+    execution: Execution = Execution()
+    sweep: Sweep | None = None
+    note: str | None = Field(None, description="what this profile changes, for the report")
+
+    @field_validator("parameters")
+    @classmethod
+    def _names(cls, v):
+        for name in v:
+            if not _NAME.match(name) or name in RESERVED_PARAMS:
+                raise ValueError(
+                    f"parameter name {name!r}: expected an identifier not in {RESERVED_PARAMS}"
+                )
+        return v
+
+    @model_validator(mode="after")
+    def _depth_ref(self):
+        ref = self.physics.depth_ref
+        if isinstance(ref, str):
+            par = self.parameters.get(ref)
+            if par is None or par.units != "m":
+                raise ValueError(
+                    f"physics.depth_ref {ref!r}: expected a length or the name of a "
+                    f"parameter in m (declared: {sorted(self.parameters)})"
+                )
+        return self
+
+
+#: Names scene.py finds on ``p`` besides the declared parameters.
+RESERVED_PARAMS = ("dp", "h", "dimension", "physics", "time", "study", "profile", "run_id")
+
+
+def depth_ref_value(study: Study) -> float | None:
+    ref = study.physics.depth_ref
+    if isinstance(ref, str):
+        return float(study.parameters[ref].default)
+    return ref
+
+
+def config_attributes(study: Study) -> tuple[dict[str, Any], str]:
+    """The /config attributes of case.h5 (less dimension and domain, which the scene sets).
+
+    Returns the attributes and the text that records how derived values were derived.
+    """
+    ph, t = study.physics, study.time
+    g = math.sqrt(sum(x * x for x in ph.gravity))
+    notes = [f"h = hfac * dp = {ph.hfac:g} * {ph.dp:g} m"]
+    if ph.c0 is not None:
+        c0 = ph.c0
+        notes.append(f"c0 = {c0:g} m/s (given)")
+    else:
+        depth = depth_ref_value(study)
+        c0 = ph.c0_factor * math.sqrt(g * depth)
+        notes.append(
+            f"c0 = c0_factor * sqrt(|g| * depth_ref) = {ph.c0_factor:g} * sqrt({g:g} * "
+            f"{depth:g} m) = {c0:.6g} m/s"
+        )
+    cfg: dict[str, Any] = {
+        "dimension": study.dimension,
+        "dp": ph.dp,
+        "h": ph.hfac * ph.dp,
+        "kernel": ph.kernel,
+        "rho0": ph.rho0,
+        "c0": c0,
+        "gamma": ph.gamma,
+        "gravity": list(ph.gravity),
+        "viscosity": ph.viscosity,
+        "density_diffusion": ph.density_diffusion,
+        "boundary": ph.boundary,
+        "boundary_friction": ph.boundary_friction,
+        "integrator": ph.integrator,
+        "cfl": ph.cfl,
+        "dt_force_factor": ph.dt_force_factor,
+        "dt_viscous_factor": ph.dt_viscous_factor,
+        "dt_fixed": ph.dt_fixed,
+        "t_end": t.end,
+        "output_interval": t.output_interval,
+        "probe_interval": t.probe_interval,
+        "checkpoint_interval": t.checkpoint_interval,
+        "periodic": [int(x) for x in ph.periodic],
+    }
+    if ph.viscosity == "artificial":
+        cfg["alpha"] = ph.alpha
+    else:
+        cfg["nu"] = ph.nu
+    if ph.density_diffusion != "none":
+        cfg["delta"] = ph.delta
+    if ph.max_speed is not None:
+        cfg["max_speed"] = ph.max_speed
+    derivation = "; ".join(notes)
+    cfg["derivation"] = derivation
+    return cfg, derivation

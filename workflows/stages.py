@@ -1,0 +1,502 @@
+"""The four stages of a run: preprocess -> solve -> postprocess -> validate.
+
+Each stage is ``hydrosph stage <name> RUN_DIR``: it reads what the previous stage left in
+the run directory, writes its own files under a temporary name and renames them, logs to
+``RUN_DIR/<stage>.log`` and ends by writing its marker ``RUN_DIR/<stage>.json`` (status,
+message, timing). The marker is the stage's Snakemake output: it exists only once the stage
+is complete, so a killed stage is redone on the next run and never looks finished.
+
+A stage that fails on its own inputs (scene error, solver exit code != 0) writes a
+``failed`` marker and exits 0: the run is reported as failed with the message and the other
+runs of the sweep go on. Stages after a failed one pass the failure on without working.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import fcntl
+import hashlib
+import importlib.util
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import traceback
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+STAGES = ("preprocess", "solve", "postprocess", "validate")
+
+# Exit codes of hydrosph-solve (core/ README).
+SOLVER_EXIT = {
+    0: "ok",
+    1: "solver error",
+    2: "bad input",
+    3: "blow-up",
+    4: "out of memory or no device",
+}
+
+
+# ---------------------------------------------------------------- small utilities
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` via a temporary file in the same folder + rename."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def write_json(path: Path, data: Mapping[str, Any]) -> None:
+    atomic_write(path, json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def die_with_parent() -> None:
+    """Ask the kernel to SIGKILL this process when its parent dies (Linux).
+
+    The chain driver -> snakemake -> stage -> solver then collapses from whichever point
+    is killed with kill -9, so no orphaned solver keeps writing into a run directory that
+    the next invocation is redoing.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+def sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def solver_path() -> Path:
+    """hydrosph-solve: $HYDROSPH_SOLVER, else build/cpu/hydrosph-solve of the repository."""
+    env = os.environ.get("HYDROSPH_SOLVER")
+    if env:
+        return Path(env)
+    from .study import repo_root
+
+    return repo_root() / "build" / "cpu" / "hydrosph-solve"
+
+
+class Params(Mapping):
+    """The resolved parameters handed to ``build_scene(p)``.
+
+    Declared scene parameters (SI values) are read as ``p.H`` or ``p["H"]``. Also there:
+    ``p.dp`` and ``p.h`` (m), ``p.dimension``, ``p.physics`` (the /config attributes as a
+    dict), ``p.study``, ``p.profile``, ``p.run_id``. A name that is neither raises an error
+    naming the declared parameters, so a typo in scene.py is found at once.
+    """
+
+    def __init__(self, params: Mapping[str, Any]):
+        cfg = params["config"]
+        values = dict(params["parameters"])
+        values.update(
+            dp=cfg["dp"],
+            h=cfg["h"],
+            dimension=cfg["dimension"],
+            physics=dict(cfg),
+            time={k: cfg[k] for k in ("t_end", "output_interval", "probe_interval")},
+            study=params["study"],
+            profile=params["profile"],
+            run_id=params["run_id"],
+        )
+        object.__setattr__(self, "_values", values)
+        object.__setattr__(self, "_declared", sorted(params["parameters"]))
+
+    def __getitem__(self, key):
+        try:
+            return self._values[key]
+        except KeyError:
+            raise KeyError(
+                f"scene parameter {key!r} is not declared in study.yaml; declared: "
+                f"{', '.join(self._declared) or 'none'}"
+            ) from None
+
+    def __getattr__(self, key):
+        try:
+            return self[key]
+        except KeyError as exc:
+            raise AttributeError(exc.args[0]) from None
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self):
+        return len(self._values)
+
+    def __repr__(self):
+        return f"Params({self._values!r})"
+
+
+def load_scene_module(study_dir: Path):
+    path = Path(study_dir) / "scene.py"
+    name = f"hydrosph_study_{Path(study_dir).name}_scene"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    if not hasattr(module, "build_scene"):
+        raise AttributeError(f"{path}: defines no build_scene(p); expected one")
+    return module
+
+
+# ---------------------------------------------------------------- stage framework
+
+
+class StageFailed(Exception):
+    """The run failed at this stage for a reason that belongs in the report."""
+
+
+def _marker(run_dir: Path, stage: str) -> Path:
+    return run_dir / f"{stage}.json"
+
+
+def upstream_failure(run_dir: Path, stage: str) -> dict | None:
+    """The marker of the first earlier stage that did not succeed, if any."""
+    for prev in STAGES[: STAGES.index(stage)]:
+        marker = _marker(run_dir, prev)
+        if marker.exists():
+            data = read_json(marker)
+            if data.get("status") != "ok":
+                return data
+    return None
+
+
+def run_stage(stage: str, run_dir: str | os.PathLike) -> int:
+    """Run one stage in ``run_dir`` (the ``hydrosph stage`` command)."""
+    if stage not in STAGES:
+        raise SystemExit(f"hydrosph stage: unknown stage {stage!r}; expected {STAGES}")
+    die_with_parent()
+    run_dir = Path(run_dir).resolve()
+    params = read_json(run_dir / "params.json")
+    log_path = run_dir / f"{stage}.log"
+    marker = _marker(run_dir, stage)
+    # A marker from an earlier attempt is removed first: until this attempt ends the
+    # stage is not done (Snakemake removes outputs too; this covers a manual call).
+    marker.unlink(missing_ok=True)
+    t0 = time.time()
+    record: dict[str, Any] = {"stage": stage, "run_id": params["run_id"], "started": t0}
+    with open(log_path, "w", encoding="utf-8") as log:
+
+        def say(msg: str) -> None:
+            log.write(msg.rstrip() + "\n")
+            log.flush()
+
+        failed = upstream_failure(run_dir, stage)
+        if failed is not None:
+            say(f"skipped: stage {failed['stage']} failed: {failed.get('message')}")
+            record.update(
+                status="skipped",
+                failed_stage=failed.get("failed_stage", failed["stage"]),
+                message=failed.get("message"),
+            )
+        else:
+            try:
+                record.update(IMPLEMENTATIONS[stage](run_dir, params, say) or {})
+                record["status"] = "ok"
+            except StageFailed as exc:
+                record.update(status="failed", failed_stage=stage, message=str(exc))
+                say(f"FAILED: {exc}")
+            except Exception as exc:  # a bug or bad input in scene.py etc.: report it
+                say(traceback.format_exc())
+                record.update(
+                    status="failed",
+                    failed_stage=stage,
+                    message=f"{type(exc).__name__}: {exc}",
+                )
+        record["wall_time"] = time.time() - t0
+        say(f"{stage}: {record['status']} in {record['wall_time']:.1f} s")
+    write_json(marker, record)
+    return 0
+
+
+# ---------------------------------------------------------------- preprocess
+
+
+def stage_preprocess(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict:
+    study_dir = Path(params["study_dir"])
+    module = load_scene_module(study_dir)
+    p = Params(params)
+    scene = module.build_scene(p)
+    probes = params.get("probes", {})
+    for name, g in probes.get("gauges", {}).items():
+        scene.gauge(name, g["x"], y=g["y"], z_min=g["z_min"], z_max=g["z_max"])
+    for name, pos in probes.get("points", {}).items():
+        scene.point(name, tuple(pos))
+    for name, f in probes.get("forces", {}).items():
+        scene.force(name, f["group"], center=tuple(f["center"]))
+    physics = dict(params["config"])
+    # dimension and dp are the Scene's own (it was built with them); the rest is /config.
+    for key in ("dimension", "dp"):
+        physics.pop(key, None)
+    physics["derivation"] = params["derivation"]
+    case = run_dir / "case.h5"
+    summary = scene.write_case(case, physics)
+    say(f"wrote {case}: {summary}")
+    return {"case": str(case), "summary": _jsonable(summary)}
+
+
+def _jsonable(obj):
+    try:
+        json.dumps(obj, default=str)
+        return json.loads(json.dumps(obj, default=str))
+    except (TypeError, ValueError):
+        return str(obj)
+
+
+# ---------------------------------------------------------------- solve
+
+
+@contextlib.contextmanager
+def gpu_slot(count: int):
+    """Claim one of ``count`` local GPUs with a lock file; yield its index or None.
+
+    Snakemake limits concurrent solves to the number of GPUs (resource ``gpu``), so a free
+    slot always exists; the lock decides which one. Under Slurm (or when the user set
+    CUDA_VISIBLE_DEVICES) the scheduler has already chosen and nothing is claimed.
+    """
+    if count <= 0 or "SLURM_JOB_ID" in os.environ or "CUDA_VISIBLE_DEVICES" in os.environ:
+        yield None
+        return
+    lock_dir = Path(os.environ.get("HYDROSPH_GPU_LOCKS", "/tmp/hydrosph-gpu-locks"))
+    lock_dir.mkdir(parents=True, exist_ok=True)
+    while True:
+        for i in range(count):
+            fh = open(lock_dir / f"gpu{i}.lock", "w")  # noqa: SIM115 (held while solving)
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                fh.close()
+                continue
+            try:
+                yield i
+            finally:
+                fh.close()
+            return
+        time.sleep(1.0)
+
+
+def _solver_message(lines: list[str], code: int) -> str:
+    meaningful = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("progress")]
+    tail = " | ".join(meaningful[-4:]) if meaningful else "(no message on stderr)"
+    return f"hydrosph-solve exited {code} ({SOLVER_EXIT.get(code, 'unexpected')}): {tail}"
+
+
+def stage_solve(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict:
+    solver = solver_path()
+    if not (solver.is_file() and os.access(solver, os.X_OK)):
+        raise StageFailed(
+            f"solver binary {solver} not found or not executable (build it with `make core` "
+            "or set HYDROSPH_SOLVER)"
+        )
+    execution = _execution_for(run_dir)
+    case = run_dir / "case.h5"
+    results = run_dir / "results.h5"
+    checkpoint = run_dir / "checkpoint.h5"
+    attempt_file = run_dir / "solve.attempt.json"
+    identity = {"solver_sha256": sha256_file(solver), "case_sha256": sha256_file(case)}
+    # Restart only from a checkpoint of an interrupted attempt of the same solver on the
+    # same case; anything else starts afresh (a finished run's final checkpoint must not
+    # turn a re-solve after a code change into a no-op).
+    restart = False
+    if attempt_file.exists() and checkpoint.exists():
+        prev = read_json(attempt_file)
+        restart = all(prev.get(k) == v for k, v in identity.items()) and (
+            checkpoint.stat().st_mtime > prev.get("started", float("inf"))
+        )
+    if not restart:
+        checkpoint.unlink(missing_ok=True)
+    # An old results.h5 must not survive a failing re-solve looking finished.
+    for stale in (results, run_dir / "results.h5.failed", run_dir / "results.xdmf"):
+        stale.unlink(missing_ok=True)
+    write_json(attempt_file, {**identity, "started": time.time()})
+
+    base = [str(solver), str(case), "-o", str(results), "--backend", params["backend"]]
+    if execution.get("threads"):
+        base += ["--threads", str(execution["threads"])]
+    if params.get("max_steps"):
+        # Part of params.json: a run cut at N steps is a different result.
+        base += ["--max-steps", str(params["max_steps"])]
+    env = dict(os.environ)
+    with gpu_slot(int(execution.get("gpus", 0))) as slot:
+        if slot is not None:
+            env["CUDA_VISIBLE_DEVICES"] = str(slot)
+            say(f"local GPU slot {slot} (CUDA_VISIBLE_DEVICES={slot})")
+        cmd = base + (["--restart", str(checkpoint)] if restart else [])
+        code, lines, wall = _run_solver(cmd, env, run_dir, say)
+        if code == 2 and restart:
+            say("restart refused by the solver; solving from the start")
+            checkpoint.unlink(missing_ok=True)
+            code, lines, wall = _run_solver(base, env, run_dir, say)
+    (run_dir / "solve.progress").unlink(missing_ok=True)
+    if code != 0:
+        raise StageFailed(_solver_message(lines, code))
+    if not results.exists():
+        raise StageFailed(f"hydrosph-solve exited 0 but wrote no {results.name}")
+    attempt_file.unlink(missing_ok=True)
+    info = {"exit_code": 0, "solver": str(solver), "restarted": restart, "solve_wall": wall}
+    try:
+        import h5py
+
+        with h5py.File(results, "r") as f:
+            for key in ("code_version", "backend", "device", "steps", "wall_time", "ranks"):
+                if key in f.attrs:
+                    v = f.attrs[key]
+                    info[key] = (
+                        v.decode()
+                        if isinstance(v, bytes)
+                        else v.item()
+                        if hasattr(v, "item")
+                        else v
+                    )
+    except OSError as exc:
+        raise StageFailed(f"{results} cannot be read: {exc}") from None
+    return info
+
+
+def _execution_for(run_dir: Path) -> dict:
+    """Execution settings (threads, GPUs) the driver wrote beside params.json."""
+    path = run_dir / "execution.json"
+    return read_json(path) if path.exists() else {}
+
+
+def _run_solver(cmd: list[str], env: dict, run_dir: Path, say) -> tuple[int, list[str], float]:
+    say("$ " + " ".join(cmd))
+    t0 = time.time()
+    progress = run_dir / "solve.progress"
+    lines: list[str] = []
+    last_write = 0.0
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        env=env,
+        cwd=run_dir,
+        preexec_fn=die_with_parent,
+    )
+    buf = b""
+    assert proc.stdout is not None
+    while True:
+        chunk = proc.stdout.read1(4096) if hasattr(proc.stdout, "read1") else proc.stdout.read(1)
+        if not chunk:
+            break
+        buf += chunk
+        # Progress lines may end in \r (a terminal progress bar); both end a line here.
+        *complete, buf = buf.replace(b"\r", b"\n").split(b"\n")
+        for raw in complete:
+            line = raw.decode("utf-8", "replace").rstrip()
+            if not line:
+                continue
+            lines.append(line)
+            say(line)
+            now = time.time()
+            if now - last_write > 0.5:
+                atomic_write(progress, line + "\n")
+                last_write = now
+        del lines[:-200]
+    if buf.strip():
+        lines.append(buf.decode("utf-8", "replace").rstrip())
+        say(lines[-1])
+    code = proc.wait()
+    if code < 0:
+        code_msg = f"killed by signal {-code}"
+        lines.append(code_msg)
+        code = 128 - code
+    return code, lines, time.time() - t0
+
+
+# ---------------------------------------------------------------- postprocess, validate
+
+
+def stage_postprocess(run_dir: Path, params: dict, say) -> dict:
+    from hydrosph.postprocess import write_probes_nc  # noqa: PLC0415
+
+    out = write_probes_nc(run_dir / "results.h5", run_dir / "probes.nc")
+    say(f"wrote {out}")
+    return {"probes": str(out)}
+
+
+def stage_validate(run_dir: Path, params: dict, say) -> dict:
+    from hydrosph.validation import compute_run_metrics  # noqa: PLC0415
+
+    metrics = compute_run_metrics(run_dir / "results.h5", params.get("lab_data", {}))
+    write_json(run_dir / "metrics.json", _jsonable(metrics))
+    say(f"metrics: {', '.join(sorted(metrics))}")
+    return {"metrics": str(run_dir / "metrics.json")}
+
+
+IMPLEMENTATIONS: dict[str, Callable] = {
+    "preprocess": stage_preprocess,
+    "solve": stage_solve,
+    "postprocess": stage_postprocess,
+    "validate": stage_validate,
+}
+
+
+def run_record(run_dir: Path) -> dict[str, Any]:
+    """The run dict for hydrosph.validation.build_report (validation/README.md)."""
+    run_dir = Path(run_dir)
+    params = read_json(run_dir / "params.json")
+    markers = {s: read_json(_marker(run_dir, s)) for s in STAGES if _marker(run_dir, s).exists()}
+    status, message = "ok", None
+    for stage in STAGES:
+        m = markers.get(stage)
+        if m is None:
+            status, message = "failed", f"stage {stage} did not complete"
+            break
+        if m["status"] != "ok":
+            status, message = "failed", f"{m.get('failed_stage', stage)}: {m.get('message')}"
+            break
+    solve = markers.get("solve", {})
+    metrics_path = run_dir / "metrics.json"
+    return {
+        "run_id": params["run_id"],
+        "run_dir": str(run_dir),
+        "params": {**params["parameters"], **params["overrides"]},
+        "config": params["config"],
+        "derivation": params["derivation"],
+        "profile": params["profile"],
+        "note": params.get("note"),
+        "metrics": read_json(metrics_path) if status == "ok" and metrics_path.exists() else {},
+        "wall_time": solve.get("wall_time"),
+        "device": solve.get("device"),
+        "backend": solve.get("backend", params["backend"]),
+        "code_version": solve.get("code_version"),
+        "status": status,
+        "message": message,
+        "results": str(run_dir / "results.h5") if status == "ok" else None,
+        "probes": str(run_dir / "probes.nc") if status == "ok" else None,
+    }
+
+
+def clear_failed(run_dir: Path) -> bool:
+    """Remove the markers of a failed run so that the next invocation redoes it."""
+    removed = False
+    for stage in STAGES:
+        marker = _marker(run_dir, stage)
+        if marker.exists() and read_json(marker).get("status") != "ok":
+            for later in STAGES[STAGES.index(stage) :]:
+                _marker(run_dir, later).unlink(missing_ok=True)
+            removed = True
+            break
+    return removed
+
+
+__all__ = ["STAGES", "Params", "run_record", "run_stage", "solver_path"]
