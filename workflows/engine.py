@@ -322,9 +322,10 @@ def run_study(
             gpus=gpus,
             cores=cores,
         )
-        if retry_failed:
-            for run in runs:
-                clear_failed(root / run.run_id)
+        for run in runs:
+            # Transient failures (out of memory, no device, killed) are redone by
+            # themselves; deterministic ones (bad input, blow-up) on --retry-failed.
+            clear_failed(root / run.run_id, only_retryable=not retry_failed)
         cmd = snakemake_command(
             root,
             cfg,

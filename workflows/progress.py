@@ -18,8 +18,12 @@ from rich.table import Table
 from .stages import STAGES, read_json
 
 
-def run_state(run_dir: Path) -> tuple[str, str]:
-    """(state, detail): state is 'done', 'failed', a stage name running, or 'waiting'."""
+def run_state(run_dir: Path, since: float = 0.0) -> tuple[str, str]:
+    """(state, detail): state is 'done', 'failed', a stage name running, or 'waiting'.
+
+    A stage counts as running when its log was written after ``since`` (the driver's
+    start) and its marker is not there yet.
+    """
     for stage in STAGES:
         marker = run_dir / f"{stage}.json"
         if marker.exists():
@@ -31,7 +35,11 @@ def run_state(run_dir: Path) -> tuple[str, str]:
                 return "failed", f"{stage}"
             continue
         log = run_dir / f"{stage}.log"
-        if log.exists():
+        try:
+            running = log.stat().st_mtime >= since
+        except OSError:
+            running = False
+        if running:
             detail = ""
             if stage == "solve":
                 prog = run_dir / "solve.progress"
@@ -76,7 +84,7 @@ class Progress:
             self.console.print(self._summary(states))
 
     def _states(self) -> dict[str, tuple[str, str]]:
-        return {rid: run_state(self.root / rid) for rid in self.run_ids}
+        return {rid: run_state(self.root / rid, self.t0 - 1.0) for rid in self.run_ids}
 
     def _summary(self, states) -> str:
         done = sum(1 for s, _ in states.values() if s == "done")
@@ -103,9 +111,8 @@ class Progress:
             self.live.update(self._table(states))
             return
         for rid, st in states.items():
-            if self.last.get(rid) != st:
-                state, detail = st
-                if self.last.get(rid, ("",))[0] != state or state == "solve":
-                    tail = f": {detail}" if detail else ""
-                    self.console.print(f"[{self._summary(states)}] {rid} {state}{tail}")
+            state, detail = st
+            if self.last.get(rid) != st and state != "waiting":
+                tail = f": {detail}" if detail else ""
+                self.console.print(f"[{self._summary(states)}] {rid} {state}{tail}")
         self.last = states

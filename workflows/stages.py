@@ -161,7 +161,23 @@ def load_scene_module(study_dir: Path):
 
 
 class StageFailed(Exception):
-    """The run failed at this stage for a reason that belongs in the report."""
+    """The run failed at this stage for a reason that belongs in the report.
+
+    ``retry``: the cause may be transient (out of memory, no device, a crash, a signal),
+    so the next invocation redoes the run by itself; a bad input or a blow-up is
+    deterministic and stays failed until its inputs change (or --retry-failed).
+    """
+
+    def __init__(self, message: str, retry: bool = False):
+        super().__init__(message)
+        self.retry = retry
+
+
+class MissingPiece(RuntimeError):
+    """Something hydrosph itself lacks (solver binary, a package): not the run's fault.
+
+    The stage exits non-zero without a marker, so Snakemake redoes it next time.
+    """
 
 
 def _marker(run_dir: Path, stage: str) -> Path:
@@ -212,8 +228,14 @@ def run_stage(stage: str, run_dir: str | os.PathLike) -> int:
                 record.update(IMPLEMENTATIONS[stage](run_dir, params, say) or {})
                 record["status"] = "ok"
             except StageFailed as exc:
-                record.update(status="failed", failed_stage=stage, message=str(exc))
+                record.update(
+                    status="failed", failed_stage=stage, message=str(exc), retry=exc.retry
+                )
                 say(f"FAILED: {exc}")
+            except MissingPiece as exc:
+                say(f"cannot run: {exc}")
+                print(f"hydrosph stage {stage}: {exc}", file=sys.stderr)
+                return 1
             except Exception as exc:  # a bug or bad input in scene.py etc.: report it
                 say(traceback.format_exc())
                 record.update(
@@ -302,7 +324,7 @@ def _solver_message(lines: list[str], code: int) -> str:
 def stage_solve(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict:
     solver = solver_path()
     if not (solver.is_file() and os.access(solver, os.X_OK)):
-        raise StageFailed(
+        raise MissingPiece(
             f"solver binary {solver} not found or not executable (build it with `make core` "
             "or set HYDROSPH_SOLVER)"
         )
@@ -347,7 +369,7 @@ def stage_solve(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict
             code, lines, wall = _run_solver(base, env, run_dir, say)
     (run_dir / "solve.progress").unlink(missing_ok=True)
     if code != 0:
-        raise StageFailed(_solver_message(lines, code))
+        raise StageFailed(_solver_message(lines, code), retry=code not in (2, 3))
     if not results.exists():
         raise StageFailed(f"hydrosph-solve exited 0 but wrote no {results.name}")
     attempt_file.unlink(missing_ok=True)
@@ -425,8 +447,17 @@ def _run_solver(cmd: list[str], env: dict, run_dir: Path, say) -> tuple[int, lis
 # ---------------------------------------------------------------- postprocess, validate
 
 
+def _need(module: str, name: str):
+    import importlib  # noqa: PLC0415
+
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise MissingPiece(f"{module}.{name} is not available yet ({exc})") from None
+
+
 def stage_postprocess(run_dir: Path, params: dict, say) -> dict:
-    from hydrosph.postprocess import write_probes_nc  # noqa: PLC0415
+    write_probes_nc = _need("hydrosph.postprocess", "write_probes_nc")
 
     out = write_probes_nc(run_dir / "results.h5", run_dir / "probes.nc")
     say(f"wrote {out}")
@@ -434,7 +465,7 @@ def stage_postprocess(run_dir: Path, params: dict, say) -> dict:
 
 
 def stage_validate(run_dir: Path, params: dict, say) -> dict:
-    from hydrosph.validation import compute_run_metrics  # noqa: PLC0415
+    compute_run_metrics = _need("hydrosph.validation", "compute_run_metrics")
 
     metrics = compute_run_metrics(run_dir / "results.h5", params.get("lab_data", {}))
     write_json(run_dir / "metrics.json", _jsonable(metrics))
@@ -486,12 +517,15 @@ def run_record(run_dir: Path) -> dict[str, Any]:
     }
 
 
-def clear_failed(run_dir: Path) -> bool:
+def clear_failed(run_dir: Path, only_retryable: bool = False) -> bool:
     """Remove the markers of a failed run so that the next invocation redoes it."""
     removed = False
     for stage in STAGES:
         marker = _marker(run_dir, stage)
-        if marker.exists() and read_json(marker).get("status") != "ok":
+        if not marker.exists():
+            continue
+        data = read_json(marker)
+        if data.get("status") == "failed" and (data.get("retry") or not only_retryable):
             for later in STAGES[STAGES.index(stage) :]:
                 _marker(run_dir, later).unlink(missing_ok=True)
             removed = True

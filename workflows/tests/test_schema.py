@@ -1,0 +1,175 @@
+"""Study loading: every mistake is refused with the file, the line and what was expected."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+from hydrosph.workflows.study import load_study
+from hydrosph.workflows.units import to_si
+from hydrosph.workflows.yamlsrc import StudyError
+
+from .fakes import make_study
+
+
+@pytest.fixture
+def studies(tmp_path, monkeypatch):
+    monkeypatch.setenv("HYDROSPH_STUDIES", str(tmp_path))
+    return tmp_path
+
+
+def refused(studies, *, profile="quick", sets=(), sweep=False, **replace):
+    make_study(studies, **replace)
+    with pytest.raises(StudyError) as info:
+        load_study("enginetest", profile, sets).runs(sweep)
+    return str(info.value)
+
+
+def line_of(studies, needle: str) -> int:
+    text = (studies / "enginetest" / "study.yaml").read_text().splitlines()
+    return next(i + 1 for i, line in enumerate(text) if needle in line)
+
+
+def test_valid_study_loads(studies):
+    make_study(studies)
+    loaded = load_study("enginetest")
+    assert loaded.study.physics.dp == 0.02
+    assert loaded.study.backend == "cpu"  # from the quick overlay
+    assert load_study("enginetest", "full").study.physics.dp == 0.01
+
+
+def test_quantity_strings_convert_to_si():
+    assert to_si("2 cm", "m") == pytest.approx(0.02)
+    assert to_si(3, "s") == 3.0
+    assert to_si("1 mm2/s", "m2/s") == pytest.approx(1e-6)
+    with pytest.raises(ValueError, match="wrong unit 's'.*expected m"):
+        to_si("2 s", "m")
+    with pytest.raises(ValueError, match="expected a number in m"):
+        to_si(True, "m")
+
+
+def test_unknown_key_names_file_line_and_expected_keys(studies):
+    msg = refused(studies, **{"  alpha: 0.02": "  alphaa: 0.02"})
+    line = line_of(studies, "alphaa")
+    assert f"enginetest/study.yaml:{line}: physics.alphaa: unknown key" in msg
+    assert "expected one of: dp, hfac" in msg
+
+
+def test_wrong_units_are_refused(studies):
+    msg = refused(studies, **{"  dp: 0.02          # m": "  dp: 2 s"})
+    line = line_of(studies, "dp: 2 s")
+    assert f"study.yaml:{line}: physics.dp: wrong unit 's'" in msg
+    assert "expected m" in msg
+
+
+def test_unit_strings_are_accepted(studies):
+    make_study(studies, **{"  dp: 0.02          # m": "  dp: 2 cm"})
+    assert load_study("enginetest", "quick").study.physics.dp == pytest.approx(0.02)
+
+
+def test_wrong_type_and_choice(studies):
+    msg = refused(studies, **{"  alpha: 0.02": "  alpha: lots\n  kernel: wendland"})
+    assert re.search(r"study.yaml:\d+: physics.alpha: Input should be a valid number", msg)
+    assert "physics.kernel: Input should be 'wendland_c2' or 'cubic_spline'" in msg
+
+
+def test_out_of_bounds_parameter_in_profile_names_the_profile_line(studies):
+    msg = refused(studies, **{"    backend: cpu": "    backend: cpu\n    parameters: {sleep: 900}"})
+    line = line_of(studies, "sleep: 900")
+    assert f"study.yaml:{line}: parameters.sleep: 900 s is out of bounds" in msg
+    assert "expected 0 <= value <= 600 s" in msg
+
+
+def test_broken_full_profile_is_found_when_quick_runs(studies):
+    msg = refused(studies, **{"    physics: {dp: 0.01}": "    physics: {dp: -1}"})
+    line = line_of(studies, "dp: -1")
+    assert f"study.yaml:{line}: physics.dp: Input should be greater than 0" in msg
+
+
+def test_set_overrides_are_validated_and_named(studies):
+    make_study(studies)
+    loaded = load_study("enginetest", sets=["physics.dp=5 mm", "sleep=2"])
+    assert loaded.study.physics.dp == pytest.approx(0.005)
+    assert loaded.study.parameters["sleep"].default == 2.0
+    with pytest.raises(StudyError, match=r"--set physics\.dpp=1: unknown key 'physics\.dpp'"):
+        load_study("enginetest", sets=["physics.dpp=1"])
+    with pytest.raises(StudyError, match=r"--set sleep=-1: parameters.sleep: -1 s is out of"):
+        load_study("enginetest", sets=["sleep=-1"])
+
+
+def test_sweep_grid_times_zip_and_readable_ids(studies):
+    make_study(
+        studies,
+        **{
+            "    physics.dp: [0.02, 0.01]": "    physics.dp: [0.02, 0.01]\n"
+            "  zip:\n    sleep: [0, 1]\n    physics.alpha: [0.01, 0.02]"
+        },
+    )
+    runs = load_study("enginetest").runs(sweep=True)
+    ids = [r.run_id for r in runs]
+    assert len(ids) == 2 * 2 * 2
+    assert "c0_10/dp_0.02/sleep_0/alpha_0.01" in ids
+    run = next(r for r in runs if r.run_id == "c0_20/dp_0.01/sleep_1/alpha_0.02")
+    assert run.study.physics.c0 == 20 and run.study.physics.dp == 0.01
+    assert run.study.parameters["sleep"].default == 1.0
+
+
+def test_sweep_that_expands_to_nothing(studies):
+    msg = refused(studies, sweep=True, **{"physics.c0: [10, 20]": "physics.c0: []"})
+    assert "expands to nothing" in msg
+    assert re.search(r"study.yaml:\d+: sweep", msg)
+
+
+def test_sweep_value_out_of_bounds_names_its_line(studies):
+    msg = refused(studies, sweep=True, **{"physics.dp: [0.02, 0.01]": "physics.dp: [0.02, -1]"})
+    line = line_of(studies, "physics.dp: [0.02, -1]")
+    assert f"study.yaml:{line}: physics.dp: Input should be greater than 0" in msg
+
+
+def test_unknown_sweep_key(studies):
+    msg = refused(studies, sweep=True, **{"physics.c0: [10, 20]": "physics.c00: [10, 20]"})
+    assert "sweep.grid.physics.c00: unknown key" in msg
+
+
+def test_duplicate_key_is_refused(studies):
+    msg = refused(studies, **{"  alpha: 0.02": "  alpha: 0.02\n  alpha: 0.03"})
+    assert "duplicate key 'physics.alpha'" in msg
+
+
+def test_missing_lab_file_and_scene(studies):
+    msg = refused(
+        studies,
+        **{
+            "probes:": "lab_data:\n  lab:\n    dataset: spheric2\n"
+            "    file: data:nowhere/none.dat\nprobes:"
+        },
+    )
+    line = line_of(studies, "file: data:nowhere")
+    assert f"study.yaml:{line}: lab_data.lab.file:" in msg and "none.dat not found" in msg
+    (studies / "enginetest" / "scene.py").unlink()
+    with pytest.raises(StudyError, match="scene.py: missing"):
+        load_study("enginetest")
+
+
+def test_missing_input_mesh(studies):
+    msg = refused(studies, **{"dimension: 2": "dimension: 2\ninputs: [meshes/weir.stl]"})
+    assert "inputs[0]: file 'meshes/weir.stl' not found" in msg
+
+
+def test_missing_profile_and_physics_consistency(studies):
+    msg = refused(studies, **{"  full:\n    physics: {dp: 0.01}\n": ""})
+    assert "profiles: missing full" in msg
+    msg = refused(studies, **{"  c0: 20.0          # m/s": "  c0_factor: 10"})
+    assert "c0_factor needs depth_ref" in msg
+
+
+def test_params_json_records_derivation(studies):
+    make_study(studies, **{"  c0: 20.0          # m/s": "  c0_factor: 10\n  depth_ref: 0.5 m"})
+    loaded = load_study("enginetest")
+    params = loaded.runs(False)[0].params(loaded)
+    cfg = params["config"]
+    assert cfg["c0"] == pytest.approx(10 * (9.81 * 0.5) ** 0.5)
+    assert cfg["h"] == pytest.approx(1.3 * 0.02)
+    assert "c0 = c0_factor * sqrt(|g| * depth_ref)" in cfg["derivation"]
+    json.dumps(params)  # serialisable as is
