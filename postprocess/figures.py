@@ -65,7 +65,7 @@ def timeseries_figure(
     if ref is not None:
         ax.set_ylabel(_label(ref, "value"))
         ax.set_xlabel(_label(ref[dim], dim) if dim in ref.coords else dim)
-    ax.set_title(title)
+    ax.set_title(title, fontsize="medium")
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
     return _save(fig, path)
@@ -89,12 +89,20 @@ def velocity_field_figure(
     speeds = [np.hypot(p["u"], p["v"]) for _, p in panels]
     vmax = float(np.nanmax([np.nanmax(s) for s in speeds])) or 1.0
     norm = Normalize(0.0, vmax)
+    xs = np.concatenate([np.asarray(p["x"], float) for _, p in panels])
+    ys = np.concatenate([np.asarray(p["y"], float) for _, p in panels])
+    span = max(np.ptp(xs), np.ptp(ys)) or 1.0
+    pad = 0.08 * span
+    # One arrow scale: the fastest point's arrow is 8 % of the grid's extent.
+    scale = vmax / (0.08 * span)
     quiv = None
     for ax, (name, p), s in zip(axes, panels, speeds, strict=True):
         quiv = ax.quiver(
             p["x"], p["y"], p["u"], p["v"], s, cmap="viridis", norm=norm,
-            scale=vmax * 15, scale_units="width", angles="xy",
+            scale=scale, scale_units="xy", angles="xy", width=0.006,
         )  # fmt: skip
+        ax.set_xlim(xs.min() - pad, xs.max() + pad)
+        ax.set_ylim(ys.min() - pad, ys.max() + pad)
         ax.set_aspect("equal")
         ax.set_title(name)
         ax.set_xlabel("x [m]")
