@@ -19,8 +19,9 @@ def test_all_figures(tmp_path):
     figures.velocity_field_figure(grid, grid, path=tmp_path / "vf.png")
     figures.convergence_figure([0.02, 0.01], [0.4, 0.1], order=2.0, constant=1000.0,
                                path=tmp_path / "cv.png")  # fmt: skip
-    figures.speed_error_figure({"wall time [s]": [1, 2, 3]}, [0.3, 0.1, 0.2],
-                               {"wall time [s]": [True, True, False]}, path=tmp_path / "se.png")  # fmt: skip
+    cost = {"wall time [s]": [1, 2, 3]}
+    front = {"wall time [s]": [True, True, False]}
+    figures.speed_error_figure(cost, [0.3, 0.1, 0.2], front, path=tmp_path / "se.png")
     for name, width in (("ts", 7.0), ("vf", 11.0), ("cv", 5.5), ("se", 5.0)):
         img = imread(tmp_path / f"{name}.png")
         assert img.shape[1] == round(width * figures.DPI)
