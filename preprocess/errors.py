@@ -1,0 +1,14 @@
+"""The one exception preprocessing raises for bad input."""
+
+
+class PreprocessError(Exception):
+    """Bad input to preprocessing: one clear message naming the object at fault.
+
+    ``obj`` is the name of the geometry, operation or file the message is about (``None``
+    when the message concerns the scene as a whole). The CLI prints ``str(err)`` and exits
+    with status 2; nothing is written.
+    """
+
+    def __init__(self, message: str, obj: str | None = None):
+        self.obj = obj
+        super().__init__(f"{obj}: {message}" if obj else message)

@@ -1,0 +1,654 @@
+"""The Scene: geometry plus operations (fill, boundary, unfill, punch) plus probes, built
+into particles and written to case.h5.
+
+Operations are recorded in the order given and applied at build time in a fixed order,
+so the result does not depend on the order of the calls:
+
+1. boundary layers of every ``boundary`` call, in call order; a particle within dp/2 of
+   one from an earlier call is dropped (where walls meet, the first call's particle and
+   group win);
+2. ``punch`` removes boundary particles inside its geometry (openings);
+3. fluid lattice sites of every ``fill`` call (duplicates between fills dropped);
+4. ``unfill`` removes fluid inside, or within a distance of, its geometry;
+5. checks: every object produced particles inside the domain, and no fluid particle is
+   closer than dp/2 to a boundary particle (fluid overlapping a boundary without an
+   unfill is an error, not something to tidy up silently).
+
+A geometry given only to ``unfill`` or ``punch`` is a hidden geometry: it shapes the
+particles of others and produces none of its own.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from . import case_file
+from .errors import PreprocessError
+from .geometry import DEM, Box, Geometry, Mesh, Plane, PointCloud, Sphere
+from .lattice import Lattice
+from .layers import lattice_layers, pointcloud_layers, sphere_layers
+from .summary import ObjectCount, Summary, estimate_gpu_bytes, quicklook
+
+#: Two particles closer than this fraction of dp overlap.
+OVERLAP = 0.5
+
+
+@dataclass
+class _Op:
+    kind: str
+    geom: Geometry
+    opts: dict = field(default_factory=dict)
+
+
+@dataclass
+class Particles:
+    """Built particles: boundary rows first, then fluid."""
+
+    position: np.ndarray
+    normal: np.ndarray
+    velocity: np.ndarray
+    kind: np.ndarray
+    group: np.ndarray
+    source: np.ndarray  # index into Scene.operations of the call that made each particle
+
+    def __len__(self) -> int:
+        return len(self.position)
+
+
+@dataclass
+class _Batch:
+    pos: np.ndarray
+    op: int
+    on_lattice: bool
+    nrm: np.ndarray | None = None
+    vel: np.ndarray | None = None
+
+
+def _vec3(v, what, owner="Scene"):
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise PreprocessError(f"{what} must be three finite numbers, got {v!r}", owner)
+    return a
+
+
+class Scene:
+    """A case to build.
+
+    Parameters
+    ----------
+    dimension : 2 or 3. A 2D scene lies in the x-z plane (y = 0), z up.
+    dp : initial particle spacing in metres (> 0).
+    domain : ``((x0, y0, z0), (x1, y1, z1))``, the solver's domain; every particle must lie
+        inside it. In 2D only its x and z ranges matter.
+    lattice_origin : the lattice has sites at ``origin + (i + 1/2) dp``; shapes whose faces
+        lie on multiples of dp from it get exact layers.
+    title : free text copied to the case and the results.
+    """
+
+    def __init__(
+        self, dimension: int, dp: float, domain, *, lattice_origin=(0.0, 0.0, 0.0), title: str = ""
+    ):
+        if dimension not in (2, 3):
+            raise PreprocessError(f"dimension must be 2 or 3, got {dimension!r}", "Scene")
+        try:
+            dp = float(dp)
+        except (TypeError, ValueError):
+            raise PreprocessError(f"dp must be a positive number, got {dp!r}", "Scene") from None
+        if not np.isfinite(dp) or dp <= 0:
+            raise PreprocessError(f"dp must be a positive number of metres, got {dp!r}", "Scene")
+        try:
+            lo, hi = domain
+        except (TypeError, ValueError):
+            raise PreprocessError("domain must be ((x0, y0, z0), (x1, y1, z1))", "Scene") from None
+        lo, hi = _vec3(lo, "domain lower corner"), _vec3(hi, "domain upper corner")
+        axes = [0, 2] if dimension == 2 else [0, 1, 2]
+        if np.any(hi[axes] <= lo[axes]):
+            raise PreprocessError(
+                f"domain upper corner {tuple(hi)} must exceed the lower {tuple(lo)}", "Scene"
+            )
+        if dimension == 2 and not lo[1] <= 0.0 <= hi[1]:
+            raise PreprocessError("a 2D domain must contain y = 0", "Scene")
+        self.dimension = int(dimension)
+        self.dp = dp
+        self.domain = (lo, hi)
+        self.lattice_origin = _vec3(lattice_origin, "lattice_origin")
+        self.title = str(title)
+        self.operations: list[_Op] = []
+        self.probes = case_file.Probes()
+        self._built: Particles | None = None
+        self._summary: Summary | None = None
+
+    # ------------------------------------------------------------------ operations
+    def _add(self, kind, geom, **opts):
+        if not isinstance(geom, Geometry):
+            raise PreprocessError(f"{kind} needs a geometry object, got {geom!r}", "Scene")
+        self.operations.append(_Op(kind, geom, opts))
+        self._built = None
+        return geom
+
+    def fill(self, geometry: Geometry, *, lattice: str = "cubic", velocity=(0.0, 0.0, 0.0)):
+        """Fluid at every lattice site inside ``geometry``.
+
+        ``lattice``: ``"cubic"`` (sites dp apart on every axis) or ``"staggered"`` (every
+        odd z-layer shifted by dp/2 along x and y; same density, no columns of particles
+        stacked exactly above one another). ``velocity``: initial velocity (m/s)."""
+        if lattice not in ("cubic", "staggered"):
+            raise PreprocessError(
+                f"lattice must be 'cubic' or 'staggered', got {lattice!r}", geometry.name
+            )
+        v = _vec3(velocity, "velocity", geometry.name)
+        if self.dimension == 2 and v[1] != 0:
+            raise PreprocessError("velocity of a 2D scene has no y part", geometry.name)
+        return self._add("fill", geometry, lattice=lattice, velocity=v)
+
+    def boundary(
+        self,
+        geometry: Geometry,
+        *,
+        layers: int = 3,
+        direction: str = "outward",
+        group: int = 0,
+        method: str = "auto",
+    ):
+        """``layers`` layers of fixed boundary particles dp apart along the surface.
+
+        ``direction``: ``"outward"`` puts the layers outside the geometry (a tank: fluid
+        inside, walls around it), ``"inward"`` inside it (a solid obstacle: remove the
+        fluid inside it with ``unfill``). ``group``: id (>= 0) for force probes.
+        ``method``: ``"lattice"`` (sites of the fluid lattice cut by the distance to the
+        surface; any geometry but point clouds), ``"surface"`` (shifted copies of a
+        surface sampling; spheres and point clouds) or ``"auto"`` (surface for point
+        clouds, lattice otherwise). Each particle keeps the unit normal pointing out of
+        the solid into the fluid side."""
+        if not isinstance(layers, int | np.integer) or layers < 1:
+            raise PreprocessError(
+                f"layers must be a positive integer, got {layers!r}", geometry.name
+            )
+        if direction not in ("outward", "inward"):
+            raise PreprocessError(
+                f"direction must be 'outward' or 'inward', got {direction!r}", geometry.name
+            )
+        if not isinstance(group, int | np.integer) or group < 0:
+            raise PreprocessError(f"group must be an integer >= 0, got {group!r}", geometry.name)
+        if method == "auto":
+            method = "surface" if isinstance(geometry, PointCloud) else "lattice"
+        if method not in ("lattice", "surface"):
+            raise PreprocessError(
+                f"method must be 'auto', 'lattice' or 'surface', got {method!r}", geometry.name
+            )
+        if method == "surface" and not isinstance(geometry, Sphere | PointCloud):
+            raise PreprocessError(
+                "surface layers exist for Sphere and PointCloud; use method='lattice'",
+                geometry.name,
+            )
+        if method == "lattice" and isinstance(geometry, PointCloud):
+            raise PreprocessError(
+                "a point cloud has only surface layers (method='surface')", geometry.name
+            )
+        return self._add(
+            "boundary",
+            geometry,
+            layers=int(layers),
+            direction=direction,
+            group=int(group),
+            method=method,
+        )
+
+    def unfill(self, geometry: Geometry, *, distance: float | None = None):
+        """Remove fluid inside ``geometry`` or within ``distance`` metres of its surface.
+
+        Default distance: 0, except for point clouds, whose unfill is the report's flood
+        fill: fluid within dp of a hull point or in the flooded interior is removed."""
+        if distance is None:
+            distance = self.dp if isinstance(geometry, PointCloud) else 0.0
+        distance = float(distance)
+        if not np.isfinite(distance) or distance < 0:
+            raise PreprocessError(f"distance must be >= 0, got {distance!r}", geometry.name)
+        return self._add("unfill", geometry, distance=distance)
+
+    def punch(self, geometry: Geometry, *, only=None):
+        """Remove boundary particles inside ``geometry`` (openings, culverts). ``only``: a
+        geometry name or a list of names whose boundary particles are punched (default:
+        every boundary)."""
+        if only is not None:
+            only = [only] if isinstance(only, str) else list(only)
+            names = {op.geom.name for op in self.operations if op.kind == "boundary"}
+            missing = [n for n in only if n not in names]
+            if missing:
+                raise PreprocessError(
+                    f"punch only= names no boundary so far: {', '.join(missing)}", geometry.name
+                )
+        return self._add("punch", geometry, only=only)
+
+    # ------------------------------------------------------------------ probes
+    def _probe_position(self, name, p):
+        lo, hi = self.domain
+        axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
+        if np.any(p[axes] < lo[axes]) or np.any(p[axes] > hi[axes]):
+            raise PreprocessError(
+                f"position {tuple(p)} is outside the domain {tuple(lo)} .. {tuple(hi)}", name
+            )
+        if self.dimension == 2 and p[1] != 0:
+            raise PreprocessError("a 2D scene's probes lie at y = 0", name)
+
+    def _probe_name(self, name, names):
+        if not isinstance(name, str) or not name:
+            raise PreprocessError(f"probe name must be a non-empty string, got {name!r}")
+        if name in names:
+            raise PreprocessError("probe name is already used", name)
+
+    def gauge(self, name: str, x: float, y: float = 0.0, *, z_min: float, z_max: float):
+        """A water-level gauge: the vertical line at (x, y) from z_min to z_max."""
+        self._probe_name(name, self.probes.gauge_names)
+        p = _vec3((x, y, z_min), "gauge position", name)
+        if not np.isfinite(z_max) or z_max <= z_min:
+            raise PreprocessError(f"z_max {z_max} must exceed z_min {z_min}", name)
+        self._probe_position(name, p)
+        self._probe_position(name, np.array([x, y, z_max], dtype=float))
+        self.probes.gauge_names.append(name)
+        self.probes.gauge_positions.append(p)
+        self.probes.gauge_z_max.append(float(z_max))
+
+    def point(self, name: str, position):
+        """A point probe (velocity and pressure) at ``position``."""
+        self._probe_name(name, self.probes.point_names)
+        p = _vec3(position, "position", name)
+        self._probe_position(name, p)
+        self.probes.point_names.append(name)
+        self.probes.point_positions.append(p)
+
+    def force(self, name: str, group: int, center=(0.0, 0.0, 0.0)):
+        """A force probe: force and torque (about ``center``) of the fluid on the boundary
+        particles of ``group``."""
+        self._probe_name(name, self.probes.force_names)
+        if not isinstance(group, int | np.integer) or group < 0:
+            raise PreprocessError(f"group must be an integer >= 0, got {group!r}", name)
+        self.probes.force_names.append(name)
+        self.probes.force_groups.append(int(group))
+        self.probes.force_centers.append(_vec3(center, "center", name))
+
+    # ------------------------------------------------------------------ build
+    def _lattice(self, staggered=False):
+        return Lattice(self.dp, self.dimension, self.lattice_origin, staggered)
+
+    def _check_domain(self, pos, what, geom):
+        lo, hi = self.domain
+        axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
+        tol = 1e-9 * self.dp
+        out = np.any((pos[:, axes] < lo[axes] - tol) | (pos[:, axes] > hi[axes] + tol), axis=1)
+        if np.any(out):
+            p = pos[out]
+            raise PreprocessError(
+                f"{what} reaches outside the domain: {np.count_nonzero(out)} particles between "
+                f"{tuple(np.round(p.min(axis=0), 6))} and {tuple(np.round(p.max(axis=0), 6))} "
+                f"m; the domain is {tuple(lo)} .. {tuple(hi)} m",
+                geom.name,
+            )
+
+    def _region(self, geom):
+        b = geom.bounds(self.dimension)
+        lo, hi = self.domain
+        if b is None:
+            return lo.copy(), hi.copy()
+        blo = np.where(np.isfinite(b[0]), b[0], lo)
+        bhi = np.where(np.isfinite(b[1]), b[1], hi)
+        return blo, bhi
+
+    def _fill_sites(self, op):
+        lat = self._lattice(op.opts["lattice"] == "staggered")
+        lo, hi = self._region(op.geom)
+        if op.geom.bounds(self.dimension) is None or np.any(
+            ~np.isfinite(op.geom.bounds(self.dimension)[0])
+        ):
+            # Unbounded shapes (planes, DEMs) fill only what lies in the domain.
+            lo, hi = np.maximum(lo, self.domain[0]), np.minimum(hi, self.domain[1])
+        chunks = []
+        for pts in lat.sites(lo, hi):
+            chunks.append(pts[op.geom.contains(pts, self.dimension, self.dp)])
+        return np.concatenate(chunks) if chunks else np.zeros((0, 3))
+
+    def _near(self, a: _Batch | np.ndarray, a_lat: bool, b_list: list[_Batch], radius: float):
+        """Mask over the points of ``a``: within ``radius`` (< dp) of a point of ``b_list``.
+
+        Cubic-lattice points against cubic-lattice points: the same site or >= dp apart,
+        so an exact key match decides. Everything else: a k-d tree over the nearby part."""
+        mask = np.zeros(len(a), dtype=bool)
+        lat = self._lattice()
+        b_lat = [b.pos for b in b_list if b.on_lattice and len(b.pos)]
+        b_off = [b.pos for b in b_list if not b.on_lattice and len(b.pos)]
+        if a_lat and b_lat:
+            mask |= np.isin(lat.keys(a), lat.keys(np.concatenate(b_lat)))
+        others = b_off + ([] if a_lat else b_lat)
+        if others and len(a):
+            b = np.concatenate(others)
+            lo, hi = a.min(axis=0) - radius, a.max(axis=0) + radius
+            b = b[np.all((b >= lo) & (b <= hi), axis=1)]
+            if len(b):
+                blo, bhi = b.min(axis=0) - radius, b.max(axis=0) + radius
+                cand = np.nonzero(np.all((a >= blo) & (a <= bhi), axis=1))[0]
+                d, _ = cKDTree(b).query(a[cand], k=1, distance_upper_bound=radius, workers=-1)
+                mask[cand[d < radius]] = True
+        return mask
+
+    def _check_thickness(self, op, inside_depth):
+        geom, layers = op.geom, op.opts["layers"]
+        mf = geom.min_feature(self.dimension)
+        need = layers * self.dp
+        if mf is None and inside_depth is not None:
+            # Estimate from the lattice: the deepest site inside, twice, is the thickness of
+            # a shape that is thin everywhere (locally thin parts of thick shapes are not
+            # caught by this estimate).
+            mf = 2.0 * inside_depth + self.dp
+        if mf is not None and mf < need * (1 - 1e-9):
+            raise PreprocessError(
+                f"is {mf:.4g} m thin ({mf / self.dp:.2f} dp) but {layers} inward boundary "
+                f"layers need {need:.4g} m ({layers} dp); use direction='outward', fewer "
+                "layers or a smaller dp",
+                geom.name,
+            )
+
+    def build(self) -> Particles:
+        """Build (or return the cached) particles; raises PreprocessError on bad input."""
+        if self._built is not None:
+            return self._built
+        t0 = time.perf_counter()
+        dim, dp = self.dimension, self.dp
+        radius = OVERLAP * dp
+        ops = self.operations
+
+        # 1. boundary layers
+        bnd: list[_Batch] = []
+        for i, op in enumerate(ops):
+            if op.kind != "boundary":
+                continue
+            g, o = op.geom, op.opts
+            if o["method"] == "surface" and isinstance(g, PointCloud):
+                pos, nrm = pointcloud_layers(g, dp, dim, o["layers"], o["direction"])
+                on_lat = False
+            elif o["method"] == "surface":
+                pos, nrm = sphere_layers(g, dp, dim, o["layers"], o["direction"])
+                on_lat = False
+            else:
+                pos, nrm = lattice_layers(
+                    g, self._lattice(), o["layers"], o["direction"], self.domain
+                )
+                on_lat = True
+            if o["direction"] == "inward":
+                depth = None
+                if g.min_feature(dim) is None:
+                    lo, hi = self._region(g)
+                    deepest = 0.0
+                    for pts in self._lattice().sites(lo, hi):
+                        d = g.layer_distance(pts, dim, dp)
+                        if np.any(d < 0):
+                            deepest = max(deepest, float(-d[d < 0].min()))
+                    depth = deepest
+                self._check_thickness(op, depth)
+            if len(pos) == 0:
+                raise PreprocessError(
+                    "boundary produced no particles (is it thinner than dp or outside the domain?)",
+                    g.name,
+                )
+            self._check_domain(pos, "boundary", g)
+            if bnd:
+                keep = ~self._near(pos, on_lat, bnd, radius)
+                pos, nrm = pos[keep], nrm[keep]
+            bnd.append(_Batch(pos, i, on_lat, nrm=nrm))
+
+        # 2. punch
+        for op in ops:
+            if op.kind != "punch":
+                continue
+            only = op.opts["only"]
+            for b in bnd:
+                if only is not None and ops[b.op].geom.name not in only:
+                    continue
+                if len(b.pos):
+                    keep = ~op.geom.contains(b.pos, dim, dp)
+                    b.pos, b.nrm = b.pos[keep], b.nrm[keep]
+
+        # 3. fluid
+        fl: list[_Batch] = []
+        for i, op in enumerate(ops):
+            if op.kind != "fill":
+                continue
+            g = op.geom
+            mf = g.min_feature(dim)
+            if mf is not None and mf < dp:
+                raise PreprocessError(
+                    f"is {mf:.4g} m thin, less than dp = {dp:g} m: no fluid particle fits", g.name
+                )
+            pos = self._fill_sites(op)
+            if len(pos) == 0:
+                raise PreprocessError(
+                    "fill produced no particles (thinner than dp, or outside the domain?)", g.name
+                )
+            self._check_domain(pos, "fill", g)
+            on_lat = op.opts["lattice"] == "cubic"
+            if fl:
+                pos = pos[~self._near(pos, on_lat, fl, radius)]
+            fl.append(_Batch(pos, i, on_lat, vel=op.opts["velocity"]))
+
+        # 4. unfill
+        for op in ops:
+            if op.kind != "unfill":
+                continue
+            g, dist = op.geom, op.opts["distance"]
+            for b in fl:
+                if not len(b.pos):
+                    continue
+                rm = g.contains(b.pos, dim, dp)
+                if dist > 0:
+                    rm |= self._within(g, b.pos, dist)
+                b.pos = b.pos[~rm]
+
+        # 5. fluid overlapping boundary
+        for b in fl:
+            if not len(b.pos) or not bnd:
+                continue
+            bad = self._near(b.pos, b.on_lattice, bnd, radius)
+            if np.any(bad):
+                p = b.pos[bad]
+                allb = np.concatenate([x.pos for x in bnd])
+                srcb = np.concatenate([np.full(len(x.pos), x.op) for x in bnd])
+                _, j = cKDTree(allb).query(p[:1], k=1)
+                other = ops[srcb[j[0]]].geom.name
+                raise PreprocessError(
+                    f"fluid overlaps boundary {other!r}: {np.count_nonzero(bad)} fluid particles "
+                    f"closer than dp/2 to its particles, between "
+                    f"{tuple(np.round(p.min(axis=0), 6))} and {tuple(np.round(p.max(axis=0), 6))}"
+                    f" m; remove that fluid with scene.unfill(<geometry>, distance=...)",
+                    ops[b.op].geom.name,
+                )
+
+        pos = (
+            np.concatenate([b.pos for b in bnd] + [b.pos for b in fl])
+            if bnd or fl
+            else np.zeros((0, 3))
+        )
+        nb = sum(len(b.pos) for b in bnd)
+        normal = np.zeros_like(pos)
+        if bnd:
+            normal[:nb] = np.concatenate([b.nrm for b in bnd])
+        velocity = np.zeros_like(pos)
+        k = nb
+        for b in fl:
+            velocity[k : k + len(b.pos)] = b.vel
+            k += len(b.pos)
+        kind = np.zeros(len(pos), dtype=np.uint8)
+        kind[:nb] = 1
+        group = np.zeros(len(pos), dtype=np.int32)
+        source = np.zeros(len(pos), dtype=np.int32)
+        k = 0
+        for b in bnd + fl:
+            group[k : k + len(b.pos)] = ops[b.op].opts.get("group", 0)
+            source[k : k + len(b.pos)] = b.op
+            k += len(b.pos)
+        if len(pos) == 0:
+            raise PreprocessError("the scene has no particles: add fill or boundary calls", "Scene")
+        self._built = Particles(pos, normal, velocity, kind, group, source)
+        self._summary = self._make_summary(self._built, time.perf_counter() - t0)
+        return self._built
+
+    def _within(self, g, pts, dist):
+        """Points within ``dist`` of the surface of ``g``."""
+        if isinstance(g, PointCloud):
+            return g.hull_distance(pts) <= dist
+        if isinstance(g, Mesh):
+            near = g.near_surface(pts, self.dp, dist)
+            out = np.zeros(len(pts), dtype=bool)
+            if np.any(near):
+                d, _, _ = g.closest(pts[near], self.dp)
+                out[near] = d <= dist
+            return out
+        return np.abs(g.signed_distance(pts, self.dimension, self.dp)) <= dist
+
+    # ------------------------------------------------------------------ summary & output
+    def _make_summary(self, p: Particles, seconds: float) -> Summary:
+        counts = np.bincount(p.source, minlength=len(self.operations))
+        objects = []
+        best, best_name = None, None
+        for i, op in enumerate(self.operations):
+            if op.kind not in ("fill", "boundary"):
+                continue
+            mf = op.geom.min_feature(self.dimension)
+            mfp = None if mf is None else mf / self.dp
+            if mfp is not None and (best is None or mfp < best):
+                best, best_name = mfp, op.geom.name
+            objects.append(
+                ObjectCount(
+                    op.kind,
+                    op.geom.name,
+                    type(op.geom).__name__,
+                    int(op.opts.get("group", 0)),
+                    int(counts[i]),
+                    mfp,
+                )
+            )
+        groups = {
+            int(g): int(n)
+            for g, n in zip(*np.unique(p.group[p.kind == 1], return_counts=True), strict=True)
+        }
+        lo, hi = self.domain
+        return Summary(
+            dimension=self.dimension,
+            dp=self.dp,
+            domain_min=tuple(lo.tolist()),
+            domain_max=tuple(hi.tolist()),
+            fluid=int(np.count_nonzero(p.kind == 0)),
+            boundary=int(np.count_nonzero(p.kind == 1)),
+            groups=groups,
+            objects=objects,
+            min_feature_particles=best,
+            min_feature_object=best_name,
+            estimated_gpu_bytes=estimate_gpu_bytes(len(p), lo, hi, 1.3 * self.dp, self.dimension),
+            build_seconds=seconds,
+            probes={
+                "gauges": list(self.probes.gauge_names),
+                "points": list(self.probes.point_names),
+                "forces": list(self.probes.force_names),
+            },
+        )
+
+    def summary(self) -> Summary:
+        """Counts per role and object, smallest feature in particles, GPU memory estimate."""
+        self.build()
+        return self._summary
+
+    def quicklook(self, path, **kw) -> None:
+        """Write a PNG picture of the particles (pyvista, off-screen)."""
+        p = self.build()
+        quicklook(path, p.position, p.kind, title=self.title, **kw)
+
+    def resolve_config(self, physics: dict) -> dict:
+        """/config attributes from ``physics`` plus what the scene knows (dimension, dp,
+        domain); ``hfac`` becomes ``h = hfac dp`` and ``c0_factor`` with ``c0_depth``
+        becomes ``c0 = c0_factor sqrt(|g| c0_depth)``, both recorded in ``derivation``."""
+        cfg = dict(physics)
+        notes = [cfg.pop("derivation")] if "derivation" in cfg else []
+        for key, val in (
+            ("dimension", self.dimension),
+            ("dp", self.dp),
+            ("domain_min", self.domain[0]),
+            ("domain_max", self.domain[1]),
+        ):
+            if key in cfg and not np.allclose(np.asarray(cfg[key], dtype=float), val):
+                raise PreprocessError(
+                    f"physics gives {key} = {cfg[key]!r} but the scene has "
+                    f"{val!r}; leave it out, the scene sets it",
+                    "write_case",
+                )
+            cfg[key] = val
+        if "hfac" in cfg:
+            hfac = cfg.pop("hfac")
+            if "h" in cfg:
+                raise PreprocessError("give h or hfac, not both", "write_case")
+            if not isinstance(hfac, int | float) or not hfac > 0:
+                raise PreprocessError(f"hfac must be a positive number, got {hfac!r}", "write_case")
+            cfg["h"] = float(hfac) * self.dp
+            notes.append(f"h = hfac * dp = {hfac:g} * {self.dp:g} m")
+        if "c0_factor" in cfg or "c0_depth" in cfg:
+            if "c0" in cfg:
+                raise PreprocessError("give c0 or c0_factor with c0_depth, not both", "write_case")
+            try:
+                fac, depth = float(cfg.pop("c0_factor")), float(cfg.pop("c0_depth"))
+            except KeyError as err:
+                raise PreprocessError(
+                    f"c0_factor and c0_depth go together; {err} is missing", "write_case"
+                ) from None
+            g = np.linalg.norm(np.asarray(cfg.get("gravity", (0, 0, -9.81)), dtype=float))
+            cfg["c0"] = fac * np.sqrt(g * depth)
+            notes.append(
+                f"c0 = c0_factor * sqrt(|g| * c0_depth) = {fac:g} * sqrt({g:g} * {depth:g}) m/s"
+            )
+        if notes:
+            cfg["derivation"] = "; ".join(notes)
+        return cfg
+
+    def write_case(self, path, physics: dict) -> Summary:
+        """Build, validate against docs/formats.md and write case.h5 atomically.
+
+        ``physics``: the /config attributes of formats.md by their names (kernel, rho0,
+        c0 or c0_factor + c0_depth, gravity, viscosity, alpha / nu, density_diffusion,
+        delta, boundary, integrator, t_end, output_interval, probe_interval and the
+        optional ones), with ``hfac`` allowed instead of ``h``. Particle masses are
+        rho0 dp^d, densities rho0. Returns the build summary."""
+        from . import __version__
+
+        cfg = self.resolve_config(physics)
+        p = self.build()
+        try:
+            rho0 = float(cfg["rho0"])
+        except (KeyError, TypeError, ValueError):
+            raise PreprocessError(
+                "physics needs rho0 (kg/m^3)", "/config attribute 'rho0'"
+            ) from None
+        if not rho0 > 0:
+            raise PreprocessError(f"must be > 0, got {rho0}", "/config attribute 'rho0'")
+        n = len(p)
+        particles = {
+            "position": p.position,
+            "velocity": p.velocity,
+            "density": np.full(n, rho0),
+            "mass": np.full(n, rho0 * self.dp**self.dimension),
+            "kind": p.kind,
+            "group": p.group,
+            "normal": p.normal,
+        }
+        case_file.write_case_file(
+            os.fspath(path),
+            particles,
+            cfg,
+            self.probes,
+            title=self.title,
+            created_by=f"hydrosph.preprocess {__version__}",
+        )
+        return self._summary
+
+
+__all__ = ["DEM", "Box", "Plane", "Scene"]

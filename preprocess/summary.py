@@ -1,0 +1,122 @@
+"""What a build produced: particles per role and object, feature sizes, memory estimate."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+#: Estimated solver memory per particle on the GPU (bytes). Structure of arrays in float64:
+#: position, velocity, density, mass (64 B), kind and group (5 B), the predictor-corrector
+#: copies of position, velocity and density (56 B), accelerations and density rates
+#: (32 B), pressure (8 B), cell index and sort permutation (16 B), and a second buffer for
+#: reordering the sorted arrays (about 120 B). No neighbour lists. An estimate to be
+#: replaced by the solver's measured ``peak_device_bytes`` once it reports it.
+BYTES_PER_PARTICLE = 300
+#: Cell start/end tables of the uniform grid (cells of size 2h), two int32 per cell.
+BYTES_PER_CELL = 8
+
+
+@dataclass
+class ObjectCount:
+    operation: str  # "fill" or "boundary"
+    name: str
+    geometry: str
+    group: int
+    particles: int
+    min_feature_particles: float | None
+
+
+@dataclass
+class Summary:
+    dimension: int
+    dp: float
+    domain_min: tuple
+    domain_max: tuple
+    fluid: int
+    boundary: int
+    groups: dict
+    objects: list[ObjectCount] = field(default_factory=list)
+    min_feature_particles: float | None = None
+    min_feature_object: str | None = None
+    estimated_gpu_bytes: int = 0
+    build_seconds: float = 0.0
+    probes: dict = field(default_factory=dict)
+    declared_unsupported: list[str] = field(default_factory=list)
+
+    @property
+    def total(self) -> int:
+        return self.fluid + self.boundary
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["total"] = self.total
+        return d
+
+    def __str__(self) -> str:
+        lines = [
+            f"scene {self.dimension}D, dp = {self.dp:g} m, domain "
+            f"{tuple(float(v) for v in self.domain_min)} .. "
+            f"{tuple(float(v) for v in self.domain_max)} m",
+            f"particles: {self.total:,} = fluid {self.fluid:,} + boundary {self.boundary:,}",
+        ]
+        for g, n in sorted(self.groups.items()):
+            lines.append(f"  boundary group {g}: {n:,}")
+        for o in self.objects:
+            mf = (
+                ""
+                if o.min_feature_particles is None
+                else f", smallest feature {o.min_feature_particles:.1f} dp"
+            )
+            grp = f" (group {o.group})" if o.operation == "boundary" else ""
+            lines.append(f"  {o.operation} {o.name} [{o.geometry}]{grp}: {o.particles:,}{mf}")
+        if self.min_feature_particles is not None:
+            lines.append(
+                f"smallest feature: {self.min_feature_particles:.1f} particles "
+                f"({self.min_feature_object})"
+            )
+        for kind, names in self.probes.items():
+            if names:
+                lines.append(f"{kind}: {', '.join(names)}")
+        lines.append(
+            f"estimated GPU memory: {self.estimated_gpu_bytes / 2**30:.2f} GiB "
+            f"({BYTES_PER_PARTICLE} B/particle estimate)"
+        )
+        lines.append(f"built in {self.build_seconds:.1f} s")
+        return "\n".join(lines)
+
+
+def estimate_gpu_bytes(n_particles: int, domain_min, domain_max, h: float, dim: int) -> int:
+    ext = np.asarray(domain_max, dtype=float) - np.asarray(domain_min, dtype=float)
+    axes = [0, 2] if dim == 2 else [0, 1, 2]
+    cells = int(np.prod(np.ceil(ext[axes] / (2.0 * h))))
+    return int(n_particles * BYTES_PER_PARTICLE + cells * BYTES_PER_CELL)
+
+
+def quicklook(
+    path, positions: np.ndarray, kind: np.ndarray, *, max_points: int = 1_000_000, title: str = ""
+) -> None:
+    """A PNG of the particles (fluid blue, boundary grey), rendered off-screen with
+    pyvista; large scenes are thinned evenly to ``max_points``."""
+    import pyvista as pv
+
+    step = max(1, len(positions) // max_points)
+    cloud = pv.PolyData(np.ascontiguousarray(positions[::step]))
+    cloud["kind"] = kind[::step].astype(np.int32)
+    p = pv.Plotter(off_screen=True, window_size=(1200, 800))
+    p.add_points(
+        cloud,
+        scalars="kind",
+        cmap=["#1f77b4", "#9a9a9a"],
+        clim=(0, 1),
+        point_size=2,
+        show_scalar_bar=False,
+    )
+    if title:
+        p.add_text(title, font_size=10)
+    if np.ptp(positions[:, 1]) == 0:
+        p.view_xz()
+    else:
+        p.view_isometric()
+    p.screenshot(str(path))
+    p.close()
