@@ -480,7 +480,7 @@ def _summary_csv(path: Path, runs, comps, metrics) -> None:
 _CSS = """
 body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
 h1{margin-bottom:.2em} .meta{color:#666;font-size:.9em} .warn{color:#a40}
-table{border-collapse:collapse;margin:.8em 0;font-size:.85em}
+table{border-collapse:collapse;margin:.8em 0;font-size:.85em;display:block;overflow-x:auto}
 th,td{border:1px solid #ccc;padding:.25em .5em;text-align:left}
 th{background:#f0f0f0} figure{margin:1em 0} img{max-width:100%}
 figcaption{font-size:.85em;color:#555} code{background:#f4f4f4;padding:0 .2em}

@@ -1,0 +1,81 @@
+"""compute_run_metrics on synthetic results with a known front, and its bad-input messages."""
+
+import json
+
+import numpy as np
+import pytest
+from hydrosph.postprocess import write_probes_nc
+from hydrosph.validation import (
+    LabSpecError,
+    TimeOverlapError,
+    compute_run_metrics,
+    load_koshizuka_oka1996,
+    write_run_metrics,
+)
+
+from .conftest import FRONT, SENSOR2, L
+
+G = 9.81
+
+
+def expected_front_rmse(speed):
+    # synthetic front x = L + v t  =>  Z = 1 + v T / sqrt(2 g L), linear, so exact on the
+    # lab's T; t_end = 0.3 s is T = 3.48, past the lab's last point T = 3.096.
+    lab = load_koshizuka_oka1996()
+    T, Z = lab["T"].values, lab["Z"].values
+    keep = T <= 0.3 * np.sqrt(2 * G / L) + 1e-12
+    sim = 1.0 + speed * T[keep] / np.sqrt(2 * G * L)
+    return float(np.sqrt(np.mean((sim - Z[keep]) ** 2))), int(keep.sum())
+
+
+def test_front_metric_is_the_hand_computed_one(runs):
+    m = compute_run_metrics(runs[0]["results"], {"comparisons": [FRONT]})
+    want, n = expected_front_rmse(1.6)
+    got = m["comparisons"]["front"]
+    assert got["n_samples"] == n == 9
+    assert got["rmse"] == pytest.approx(want, rel=1e-9)
+    assert got["units"] == "1"
+    assert m["provenance"]["code_version"] == "v0.1.0-synthetic"
+    assert m["provenance"]["device"] == "NVIDIA H100"
+
+
+def test_probes_nc_source_gives_the_same_numbers(runs, tmp_path):
+    spec = {"comparisons": [SENSOR2]}
+    nc = write_probes_nc(runs[1]["results"], tmp_path / "probes.nc")
+    a = compute_run_metrics(runs[1]["results"], spec)["comparisons"]["sensor2"]
+    b = compute_run_metrics(nc, spec)["comparisons"]["sensor2"]
+    for k in ("rmse", "nrmse", "band_fraction", "peak_time_error"):
+        assert a[k] == pytest.approx(b[k], rel=1e-12)
+    assert 0.0 <= a["band_fraction"] <= 1.0
+    out = write_run_metrics(runs[1]["results"], spec, tmp_path / "metrics.json")
+    assert json.loads(out.read_text())["comparisons"]["sensor2"]["rmse"] == pytest.approx(a["rmse"])
+
+
+def test_missing_probe_is_named(runs):
+    spec = {"comparisons": [dict(SENSOR2, sim={"quantity": "pressure", "probe": "S9"})]}
+    with pytest.raises(LabSpecError, match=r"probe 'S9' not among the points \['S2'\]"):
+        compute_run_metrics(runs[0]["results"], spec)
+
+
+def test_probe_missing_from_the_lab_set_is_named(runs):
+    cmp = {
+        "name": "H5",
+        "sim": {"quantity": "level", "probe": "G1"},
+        "lab": {"dataset": "spheric2", "variable": "water_height", "select": {"gauge": "H5"}},
+    }
+    with pytest.raises(LabSpecError, match=r"probe 'H5' missing from the lab set 'spheric2'"):
+        compute_run_metrics(runs[0]["results"], {"comparisons": [cmp]})
+
+
+def test_non_overlapping_times_are_named(runs):
+    cmp = dict(SENSOR2, sim={"quantity": "pressure", "probe": "S2", "time_shift": 100.0})
+    with pytest.raises(
+        TimeOverlapError, match=r"covers \[100, 100.3\] s, lab set .* \[5e-05, 1.25005\] s"
+    ):
+        compute_run_metrics(runs[0]["results"], {"comparisons": [cmp]})
+
+
+def test_spec_typos_are_rejected(runs):
+    bad = dict(FRONT, sim={"quantity": "front", "column_width": L, "orign": 0.0})
+    with pytest.raises(LabSpecError, match=r"unknown keys \['sim.orign'\]"):
+        compute_run_metrics(runs[0]["results"], {"comparisons": [bad]})

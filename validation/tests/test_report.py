@@ -1,0 +1,126 @@
+"""The study report: every promised figure and table, summary.csv, provenance, bad input."""
+
+import csv
+from html.parser import HTMLParser
+
+import pytest
+from hydrosph.validation import ReportError, build_report, compute_run_metrics
+
+from .conftest import FRONT, SENSOR2, SPEEDS
+from .test_compare import expected_front_rmse
+
+SPEC = {"comparisons": [FRONT, SENSOR2]}
+VFIELD = {
+    "window": [0.05, 0.25],
+    "lab": {"x": [1.6, 1.61], "y": [0.0, 0.01], "u": [0.2, 0.3], "v": [0.0, 0.1]},
+}
+
+
+class Page(HTMLParser):
+    """Images, table classes, section ids and text of a page."""
+
+    def __init__(self):
+        super().__init__()
+        self.imgs, self.tables, self.sections, self.text = [], [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.imgs.append(a["src"])
+        elif tag == "table":
+            self.tables.append(a.get("class", ""))
+        elif tag == "section":
+            self.sections.append(a.get("id"))
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def parse(path):
+    p = Page()
+    p.feed(path.read_text())
+    p.text = " ".join(p.text)
+    return p
+
+
+@pytest.fixture(scope="module")
+def report(runs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("reports") / "dambreak"
+    index = build_report(
+        "dambreak", runs, out, lab_spec=SPEC, velocity_field=VFIELD,
+        description="Synthetic dam break: front speed known.", error_metric="front.rmse",
+    )  # fmt: skip
+    return index
+
+
+def test_page_has_every_figure_and_table(report):
+    page = parse(report)
+    figs = {
+        "figures/compare_front.png",
+        "figures/compare_sensor2.png",
+        "figures/velocity_field.png",
+        "figures/speed_vs_error.png",
+        "figures/convergence.png",
+    }
+    assert set(page.imgs) == figs
+    for src in figs:
+        assert (report.parent / src).stat().st_size > 5000, src
+    assert page.tables == ["lab", "runs", "metrics", "metrics", "provenance"]
+    assert page.sections == [
+        "case", "runs", "comparisons", "velocity-field", "speed-error", "convergence", "provenance",
+    ]  # fmt: skip
+    assert "Koshizuka, Oka (1996)" in page.text and "Lobovsky" in page.text
+    assert "r-dp0025" in page.text and "blow-up" in page.text  # the failed run, with why
+    assert "Observed order p =" in page.text
+    assert "v0.1.0-synthetic" in page.text and "NVIDIA H100" in page.text
+    assert not list(report.parent.parent.glob(".dambreak.part-*"))
+
+
+def test_summary_csv_holds_the_analytic_errors(report):
+    rows = list(csv.DictReader(open(report.parent / "summary.csv")))
+    assert [r["run_id"] for r in rows] == [*SPEEDS, "r-dp0025"]
+    for r in rows[:3]:
+        want, _ = expected_front_rmse(SPEEDS[r["run_id"]][1])
+        assert float(r["front.rmse"]) == pytest.approx(want, rel=1e-9)
+        assert float(r["gpu_hours"]) == pytest.approx(float(r["wall_time_s"]) / 3600)
+        assert 0 <= float(r["sensor2.band_fraction"]) <= 1
+    assert rows[3]["status"] == "failed" and rows[3]["front.rmse"] == ""
+
+
+def test_given_metrics_are_used(runs, tmp_path):
+    given = [dict(r) for r in runs]
+    given[0]["metrics"] = compute_run_metrics(given[0]["results"], SPEC)
+    index = build_report("dambreak", given, tmp_path / "r", lab_spec=SPEC)
+    assert "given (metrics.json)" in index.read_text()
+    assert "computed by build_report" in index.read_text()
+
+
+def test_bad_input_writes_no_report(runs, tmp_path):
+    out = tmp_path / "dambreak"
+    bad_probe = {"comparisons": [dict(SENSOR2, sim={"quantity": "pressure", "probe": "P9"})]}
+    with pytest.raises(ReportError, match=r"run r-dp020 .*probe 'P9' not among the points"):
+        build_report("dambreak", runs, out, lab_spec=bad_probe)
+    assert not out.exists()
+    shifted = {"comparisons": [dict(SENSOR2, sim={"quantity": "pressure", "probe": "S2",
+                                                   "time_shift": 50.0})]}  # fmt: skip
+    with pytest.raises(ReportError, match="time ranges do not overlap"):
+        build_report("dambreak", runs, out, lab_spec=shifted)
+    lab_gap = {"comparisons": [{"name": "H9", "sim": {"quantity": "level", "probe": "G1"},
+               "lab": {"dataset": "spheric2", "variable": "water_height",
+                       "select": {"gauge": "H9"}}}]}  # fmt: skip
+    with pytest.raises(ReportError, match="probe 'H9' missing from the lab set 'spheric2'"):
+        build_report("dambreak", runs, out, lab_spec=lab_gap)
+    gone = [dict(runs[0], results=str(tmp_path / "nowhere/results.h5"))]
+    with pytest.raises(ReportError, match="run r-dp020: results/probes_nc file .*nowhere"):
+        build_report("dambreak", gone, out, lab_spec=SPEC)
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_failed_rebuild_keeps_the_previous_report(runs, tmp_path):
+    out = tmp_path / "dambreak"
+    build_report("dambreak", runs[:1], out, lab_spec={"comparisons": [FRONT]})
+    before = (out / "index.html").read_text()
+    with pytest.raises(ReportError):
+        build_report("dambreak", [dict(runs[0], status="failed")], out, lab_spec=SPEC)
+    assert (out / "index.html").read_text() == before
+    assert "No convergence plot" in before  # one run: said so, not left out silently
