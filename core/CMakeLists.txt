@@ -1,0 +1,69 @@
+# hydrosph core: the SPH solver library, the hydrosph-solve program and its tests.
+#   -DHYDROSPH_CUDA=ON   also build the CUDA backend (needs nvcc; runs only on a GPU)
+#   -DCMAKE_CUDA_ARCHITECTURES="80;90"   release builds; make test builds one architecture
+cmake_minimum_required(VERSION 3.20)
+project(hydrosph LANGUAGES C CXX)
+
+option(HYDROSPH_CUDA "Build the CUDA backend" OFF)
+option(HYDROSPH_TESTS "Build the tests" ON)
+set(HYDROSPH_GTEST_SOURCE "" CACHE PATH "GoogleTest source tree to build (where no GTest package is installed)")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+if(HYDROSPH_CUDA)
+  if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+    set(CMAKE_CUDA_ARCHITECTURES "80;90")
+  endif()
+  enable_language(CUDA)
+  set(CMAKE_CUDA_STANDARD 17)
+  set(CMAKE_CUDA_STANDARD_REQUIRED ON)
+  find_package(CUDAToolkit REQUIRED)
+endif()
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+
+# Code version for provenance (results.h5 attribute code_version).
+execute_process(COMMAND git describe --always --dirty --tags
+                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                OUTPUT_VARIABLE HYDROSPH_GIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT HYDROSPH_GIT)
+  set(HYDROSPH_GIT "unknown")
+endif()
+configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+
+add_library(hydrosph_core STATIC
+  src/io/h5.cpp
+  src/io/case_reader.cpp
+  src/io/results_writer.cpp
+  src/io/sha256.cpp
+  src/solver/solver_common.cpp
+  src/solver/solver_cpu.cpp
+  src/solver/runner.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+if(HYDROSPH_CUDA)
+  target_sources(hydrosph_core PRIVATE src/solver/solver_cuda.cu)
+  target_link_libraries(hydrosph_core PUBLIC CUDA::cudart)
+  # Lambdas inside __host__ __device__ functors; -lineinfo for profiles of the force kernel.
+  target_compile_options(hydrosph_core PRIVATE
+    $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -lineinfo -Xcompiler=-fopenmp>)
+  target_compile_definitions(hydrosph_core PUBLIC HYDROSPH_WITH_CUDA=1)
+else()
+  target_sources(hydrosph_core PRIVATE src/solver/solver_nocuda.cpp)
+endif()
+target_include_directories(hydrosph_core PUBLIC include src ${HDF5_INCLUDE_DIRS})
+target_link_libraries(hydrosph_core PUBLIC OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES} OpenSSL::Crypto)
+target_compile_options(hydrosph_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wno-unused-parameter>)
+
+add_executable(hydrosph-solve src/main.cpp)
+target_link_libraries(hydrosph-solve PRIVATE hydrosph_core)
+
+if(HYDROSPH_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,102 @@
+// The case: everything the solver needs, as read from case.h5 (docs/formats.md).
+// Plain host data; the backends copy what they need to the device.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hydrosph {
+
+enum class KernelType { wendland_c2, cubic_spline };
+enum class ViscosityType { artificial, laminar };
+enum class DiffusionType { none, molteni_colagrossi2009, fourtakas2019 };
+enum class BoundaryFriction { full, no_tangential, no_viscous };
+enum class IntegratorType { predictor_corrector, symplectic };
+
+enum ParticleKind : uint8_t { kFluid = 0, kBoundary = 1 };
+
+struct CaseConfig {
+  int dimension = 3;
+  double dp = 0, h = 0;
+  KernelType kernel = KernelType::wendland_c2;
+  double rho0 = 1000, c0 = 0, gamma = 7;
+  double gravity[3] = {0, 0, -9.81};
+  ViscosityType viscosity = ViscosityType::artificial;
+  double alpha = 0, nu = 0;
+  DiffusionType diffusion = DiffusionType::none;
+  double delta = 0;
+  BoundaryFriction friction = BoundaryFriction::full;
+  IntegratorType integrator = IntegratorType::predictor_corrector;
+  double cfl = 0.3, dt_force_factor = 0.25, dt_viscous_factor = 0.125, dt_fixed = 0;
+  double t_end = 0, output_interval = 0, probe_interval = 0, checkpoint_interval = 0;
+  double domain_min[3] = {0, 0, 0}, domain_max[3] = {0, 0, 0};
+  int periodic[3] = {0, 0, 0};
+  double rho_bounds[2] = {0, 0};
+  double max_speed = 0;
+  std::string title, created_by, derivation;
+};
+
+struct CaseParticles {
+  std::vector<double> position;  // 3N
+  std::vector<double> velocity;  // 3N
+  std::vector<double> density;   // N
+  std::vector<double> mass;      // N
+  std::vector<uint8_t> kind;     // N
+  std::vector<int32_t> group;    // N
+  size_t size() const { return density.size(); }
+};
+
+struct CaseProbes {
+  std::vector<std::string> gauge_names;
+  std::vector<double> gauge_position;  // 3G
+  std::vector<double> gauge_z_max;     // G
+  std::vector<std::string> point_names;
+  std::vector<double> point_position;  // 3P
+  std::vector<std::string> force_names;
+  std::vector<int32_t> force_group;   // F
+  std::vector<double> force_center;   // 3F
+  size_t gauges() const { return gauge_names.size(); }
+  size_t points() const { return point_names.size(); }
+  size_t forces() const { return force_names.size(); }
+};
+
+struct Case {
+  CaseConfig config;
+  CaseParticles particles;
+  CaseProbes probes;
+  std::string path;    // as given on the command line
+  std::string sha256;  // of the file; "" for cases built in memory
+};
+
+// Bad input: the message names the file, field and what was expected. Exit code 2.
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The run diverged (NaN, density or speed out of bounds, particle out of the domain).
+struct BlowUpError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Not enough device memory, no device, a device call failed. Exit code 4.
+struct ResourceError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Checks a case built in memory or read from a file against the rules of
+// docs/formats.md that do not depend on the file layout (ranges, combinations).
+// Throws InputError naming `where` and the field.
+void validate_case(const Case& c, const std::string& where);
+
+// Reads and validates case.h5 (core/src/io/case_reader.cpp).
+Case read_case(const std::string& path);
+
+const char* to_string(KernelType);
+const char* to_string(ViscosityType);
+const char* to_string(DiffusionType);
+const char* to_string(BoundaryFriction);
+const char* to_string(IntegratorType);
+
+}  // namespace hydrosph

@@ -1,0 +1,102 @@
+// The solver library's public interface: one Solver per backend, driven by run_case().
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hydrosph/case.h"
+
+namespace hydrosph {
+
+// Particle state copied to the host, in the solver's current (cell-sorted) order.
+struct HostState {
+  std::vector<double> position;  // 3N
+  std::vector<float> velocity;   // 3N
+  std::vector<float> density;    // N
+  std::vector<float> mass;       // N
+  std::vector<uint8_t> kind;     // N
+  std::vector<int32_t> group;    // N
+  std::vector<int32_t> id;       // N: row in case.h5
+  size_t size() const { return density.size(); }
+};
+
+// One probe/diagnostic sample, taken at the start of a step (state at time t_n, with the
+// accelerations of the step's first force evaluation).
+struct ProbeSample {
+  double time = 0, dt = 0;
+  long long step = 0, n_particles = 0;
+  double kinetic_energy = 0, total_mass = 0, max_density_error = 0, max_speed = 0;
+  std::vector<double> gauge_level;     // G
+  std::vector<double> point_velocity;  // 3P
+  std::vector<double> point_pressure;  // P
+  std::vector<double> force;           // 3F
+  std::vector<double> torque;          // 3F
+};
+
+// Scalars that with HostState make the exact restart state.
+struct SolverClock {
+  double time = 0;
+  long long step = 0;
+  double dt_next = 0;  // predictor-corrector: dt chosen for the next step (0 = not yet)
+};
+
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  // Advances one time step, not beyond t_end. If `sample` is given, fills it with the
+  // probes at the state before the step (free: it reuses the first force evaluation).
+  virtual void step(ProbeSample* sample) = 0;
+  // Probes of the current state without advancing (costs one force evaluation).
+  virtual ProbeSample sample_now() = 0;
+  virtual void download(HostState& out) = 0;
+  virtual void restore(const HostState& state, const SolverClock& clock) = 0;
+  virtual SolverClock clock() const = 0;
+  // Non-zero after a stage produced a non-finite value or a particle left the domain.
+  virtual unsigned error_flags() = 0;
+  virtual double last_dt() const = 0;
+  virtual long long force_evaluations() const = 0;
+  virtual size_t peak_bytes() const = 0;
+  virtual size_t bytes_per_particle() const = 0;
+  virtual std::string backend() const = 0;
+  virtual std::string device() const = 0;
+};
+
+struct SolverOptions {
+  int device = 0;   // CUDA device ordinal
+  int threads = 0;  // OpenMP threads (0 = all)
+};
+
+// Factories; make_cuda_solver throws ResourceError when built without CUDA or no device.
+std::unique_ptr<Solver> make_cpu_solver(const Case& c, const SolverOptions& o);
+std::unique_ptr<Solver> make_cuda_solver(const Case& c, const SolverOptions& o);
+bool cuda_available();  // built with CUDA and a device is present
+std::unique_ptr<Solver> make_solver(const Case& c, const std::string& backend,
+                                    const SolverOptions& o);
+
+// Estimated device bytes for a case (what the solver will allocate), for the check
+// before allocating and for preprocessing summaries.
+size_t estimate_device_bytes(const Case& c);
+
+struct RunOptions {
+  std::string results_path;     // results.h5 (xdmf and checkpoint beside it)
+  std::string restart_path;     // checkpoint to continue from ("" = fresh start)
+  std::string checkpoint_path;  // "" = beside results
+  long long max_steps = -1;     // stop after this many steps (smoke runs); -1 = none
+  bool quiet = false;
+  bool write_results = true;
+};
+
+struct RunSummary {
+  long long steps = 0, particles = 0, force_evaluations = 0;
+  double sim_time = 0, wall_time = 0;
+  size_t peak_bytes = 0;
+};
+
+// Runs a case to t_end: frames, probes, diagnostics, checkpoints, progress on stderr.
+// Throws BlowUpError (results kept as results.h5.failed) or ResourceError.
+RunSummary run_case(const Case& c, Solver& solver, const RunOptions& opt);
+
+std::string code_version();
+
+}  // namespace hydrosph

@@ -1,0 +1,208 @@
+// Reads case.h5 (docs/formats.md, schema version 1) and checks it: every problem is one
+// InputError naming the file, the object and what was expected.
+#include <map>
+#include <set>
+
+#include "hydrosph/case.h"
+#include "io/h5.h"
+#include "io/sha256.h"
+
+namespace hydrosph {
+
+namespace {
+
+constexpr long long kSchemaVersion = 1;
+
+struct Reader {
+  std::string file;
+  hid_t cfg;
+  std::string where(const std::string& a) const { return file + ": /config attribute '" + a + "'"; }
+  bool has(const std::string& a) const { return h5::has_attr(cfg, a); }
+  double num(const std::string& a) const { return h5::read_attr_double(cfg, a, where(a)); }
+  double num(const std::string& a, double def) const { return has(a) ? num(a) : def; }
+  long long integer(const std::string& a) const { return h5::read_attr_int(cfg, a, where(a)); }
+  std::string str(const std::string& a) const { return h5::read_attr_string(cfg, a, where(a)); }
+  void vec3(const std::string& a, double* out) const {
+    const auto v = h5::read_attr_doubles(cfg, a, 3, where(a));
+    for (int i = 0; i < 3; ++i) out[i] = v[i];
+  }
+  template <class E>
+  E choice(const std::string& a, const std::map<std::string, E>& options) const {
+    const std::string s = str(a);
+    const auto it = options.find(s);
+    if (it == options.end()) {
+      std::string list;
+      for (const auto& [k, v] : options) list += (list.empty() ? "" : ", ") + k;
+      throw InputError(where(a) + ": expected one of " + list + ", got '" + s + "'");
+    }
+    return it->second;
+  }
+};
+
+const std::set<std::string> kConfigAttrs = {
+    "dimension", "dp", "h", "kernel", "rho0", "c0", "gamma", "gravity", "viscosity", "alpha",
+    "nu", "density_diffusion", "delta", "boundary", "boundary_friction", "integrator", "cfl",
+    "dt_force_factor", "dt_viscous_factor", "dt_fixed", "t_end", "output_interval",
+    "probe_interval", "checkpoint_interval", "domain_min", "domain_max", "periodic",
+    "rho_bounds", "max_speed", "derivation"};
+
+void read_config(const Reader& r, CaseConfig& c) {
+  for (const auto& a : h5::attr_names(r.cfg))
+    if (!kConfigAttrs.count(a))
+      throw InputError(r.where(a) + ": unknown attribute (see docs/formats.md for the names)");
+  c.dimension = int(r.integer("dimension"));
+  c.dp = r.num("dp");
+  c.h = r.num("h");
+  c.kernel = r.choice<KernelType>("kernel", {{"wendland_c2", KernelType::wendland_c2},
+                                             {"cubic_spline", KernelType::cubic_spline}});
+  c.rho0 = r.num("rho0");
+  c.c0 = r.num("c0");
+  c.gamma = r.num("gamma", 7.0);
+  r.vec3("gravity", c.gravity);
+  c.viscosity = r.choice<ViscosityType>(
+      "viscosity", {{"artificial", ViscosityType::artificial}, {"laminar", ViscosityType::laminar}});
+  if (c.viscosity == ViscosityType::artificial) c.alpha = r.num("alpha");
+  if (c.viscosity == ViscosityType::laminar) c.nu = r.num("nu");
+  c.diffusion = r.choice<DiffusionType>(
+      "density_diffusion", {{"none", DiffusionType::none},
+                            {"molteni_colagrossi2009", DiffusionType::molteni_colagrossi2009},
+                            {"fourtakas2019", DiffusionType::fourtakas2019}});
+  if (c.diffusion != DiffusionType::none) c.delta = r.num("delta");
+  const std::string b = r.str("boundary");
+  if (b != "dbc")
+    throw InputError(r.where("boundary") + ": expected 'dbc' (the only boundary model of this "
+                                           "version), got '" + b + "'");
+  c.friction = r.has("boundary_friction")
+                   ? r.choice<BoundaryFriction>("boundary_friction",
+                                                {{"full", BoundaryFriction::full},
+                                                 {"no_tangential", BoundaryFriction::no_tangential},
+                                                 {"no_viscous", BoundaryFriction::no_viscous}})
+                   : BoundaryFriction::full;
+  c.integrator = r.choice<IntegratorType>(
+      "integrator", {{"predictor_corrector", IntegratorType::predictor_corrector},
+                     {"symplectic", IntegratorType::symplectic}});
+  c.cfl = r.num("cfl", 0.3);
+  c.dt_force_factor = r.num("dt_force_factor", 0.25);
+  c.dt_viscous_factor = r.num("dt_viscous_factor", 0.125);
+  c.dt_fixed = r.num("dt_fixed", 0.0);
+  c.t_end = r.num("t_end");
+  c.output_interval = r.num("output_interval");
+  c.probe_interval = r.num("probe_interval");
+  c.checkpoint_interval = r.num("checkpoint_interval", 0.0);
+  r.vec3("domain_min", c.domain_min);
+  r.vec3("domain_max", c.domain_max);
+  if (r.has("periodic")) {
+    const auto p = h5::read_attr_ints(r.cfg, "periodic", 3, r.where("periodic"));
+    for (int a = 0; a < 3; ++a) c.periodic[a] = int(p[a]);
+  }
+  if (r.has("rho_bounds")) {
+    const auto v = h5::read_attr_doubles(r.cfg, "rho_bounds", 2, r.where("rho_bounds"));
+    c.rho_bounds[0] = v[0];
+    c.rho_bounds[1] = v[1];
+  } else {
+    c.rho_bounds[0] = 0.5 * c.rho0;
+    c.rho_bounds[1] = 2.0 * c.rho0;
+  }
+  c.max_speed = r.num("max_speed", c.c0);
+  if (r.has("derivation")) c.derivation = r.str("derivation");
+}
+
+void read_particles(const std::string& file, hid_t f, CaseParticles& p) {
+  const std::string w = file + ": /particles";
+  if (!h5::exists(f, "/particles")) throw InputError(w + ": missing group (required)");
+  const auto shape = h5::dataset_shape(f, "/particles/position", w + "/position");
+  if (shape.size() != 2 || shape[1] != 3)
+    throw InputError(w + "/position: expected shape N x 3");
+  const size_t n = shape[0];
+  auto check_shape = [&](const char* ds, bool vec) {
+    const std::string path = std::string("/particles/") + ds;
+    const auto s = h5::dataset_shape(f, path, w + "/" + ds);
+    const bool ok = vec ? (s.size() == 2 && s[0] == n && s[1] == 3) : (s.size() == 1 && s[0] == n);
+    if (!ok)
+      throw InputError(w + "/" + ds + ": expected shape " + std::to_string(n) + (vec ? " x 3" : "") +
+                       " (one row per particle, as /particles/position)");
+  };
+  check_shape("velocity", true);
+  check_shape("density", false);
+  check_shape("mass", false);
+  check_shape("kind", false);
+  check_shape("group", false);
+  p.position = h5::read_doubles(f, "/particles/position", w + "/position");
+  p.velocity = h5::read_doubles(f, "/particles/velocity", w + "/velocity");
+  p.density = h5::read_doubles(f, "/particles/density", w + "/density");
+  p.mass = h5::read_doubles(f, "/particles/mass", w + "/mass");
+  const auto kind = h5::read_ints(f, "/particles/kind", w + "/kind");
+  const auto group = h5::read_ints(f, "/particles/group", w + "/group");
+  p.kind.resize(n);
+  p.group.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (kind[i] < 0 || kind[i] > 255)
+      throw InputError(w + "/kind: row " + std::to_string(i) + ": expected 0 or 1");
+    p.kind[i] = uint8_t(kind[i]);
+    p.group[i] = int32_t(group[i]);
+  }
+}
+
+void read_probes(const std::string& file, hid_t f, CaseProbes& q) {
+  const std::string w = file + ": /probes";
+  if (h5::exists(f, "/probes/gauges")) {
+    q.gauge_names = h5::read_strings(f, "/probes/gauges/name", w + "/gauges/name");
+    q.gauge_position = h5::read_doubles(f, "/probes/gauges/position", w + "/gauges/position");
+    q.gauge_z_max = h5::read_doubles(f, "/probes/gauges/z_max", w + "/gauges/z_max");
+    if (q.gauge_position.size() != 3 * q.gauges() || q.gauge_z_max.size() != q.gauges())
+      throw InputError(w + "/gauges: expected position G x 3 and z_max G for G names");
+  }
+  if (h5::exists(f, "/probes/points")) {
+    q.point_names = h5::read_strings(f, "/probes/points/name", w + "/points/name");
+    q.point_position = h5::read_doubles(f, "/probes/points/position", w + "/points/position");
+    if (q.point_position.size() != 3 * q.points())
+      throw InputError(w + "/points/position: expected shape P x 3 for P names");
+  }
+  if (h5::exists(f, "/probes/forces")) {
+    q.force_names = h5::read_strings(f, "/probes/forces/name", w + "/forces/name");
+    const auto g = h5::read_ints(f, "/probes/forces/group", w + "/forces/group");
+    q.force_center = h5::read_doubles(f, "/probes/forces/center", w + "/forces/center");
+    if (g.size() != q.forces() || q.force_center.size() != 3 * q.forces())
+      throw InputError(w + "/forces: expected group F and center F x 3 for F names");
+    q.force_group.assign(g.begin(), g.end());
+  }
+}
+
+}  // namespace
+
+Case read_case(const std::string& path) {
+  Case c;
+  c.path = path;
+  h5::Handle f = h5::open_file_read(path);
+  const hid_t root = f.id();
+  const std::string schema = h5::read_attr_string(root, "schema", path + ": root attribute 'schema'");
+  if (schema != "hydrosph-case")
+    throw InputError(path + ": root attribute 'schema': expected 'hydrosph-case', got '" + schema + "'");
+  const long long version =
+      h5::read_attr_int(root, "schema_version", path + ": root attribute 'schema_version'");
+  if (version != kSchemaVersion)
+    throw InputError(path + ": root attribute 'schema_version': this solver reads version " +
+                     std::to_string(kSchemaVersion) + ", the file has " + std::to_string(version));
+  if (h5::has_attr(root, "title")) c.config.title = h5::read_attr_string(root, "title", path + ": title");
+  if (h5::has_attr(root, "created_by"))
+    c.config.created_by = h5::read_attr_string(root, "created_by", path + ": created_by");
+  for (const char* g : {"/planes", "/bodies", "/inlets", "/outlets", "/motions"})
+    if (h5::exists(root, g))
+      throw InputError(path + ": group " + std::string(g) +
+                       ": not supported by this solver version (planes, bodies, inlets, outlets "
+                       "and motions come with later versions)");
+  if (!h5::exists(root, "/config")) throw InputError(path + ": /config: missing group (required)");
+  {
+    h5::Handle cfg = h5::open_group(root, "/config");
+    Reader r{path, cfg.id()};
+    read_config(r, c.config);
+  }
+  read_particles(path, root, c.particles);
+  read_probes(path, root, c.probes);
+  f.reset();
+  validate_case(c, path);
+  c.sha256 = sha256_file(path);
+  return c;
+}
+
+}  // namespace hydrosph

@@ -1,0 +1,349 @@
+#include "io/results_writer.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hydrosph/eos.h"
+
+namespace hydrosph {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void copy_config(hid_t file, const CaseConfig& c) {
+  h5::Handle g = h5::create_group(file, "/config");
+  const hid_t id = g.id();
+  h5::write_attr(id, "dimension", (long long)c.dimension);
+  h5::write_attr(id, "dp", c.dp);
+  h5::write_attr(id, "h", c.h);
+  h5::write_attr(id, "kernel", std::string(to_string(c.kernel)));
+  h5::write_attr(id, "rho0", c.rho0);
+  h5::write_attr(id, "c0", c.c0);
+  h5::write_attr(id, "gamma", c.gamma);
+  h5::write_attr(id, "gravity", c.gravity, 3);
+  h5::write_attr(id, "viscosity", std::string(to_string(c.viscosity)));
+  h5::write_attr(id, "alpha", c.alpha);
+  h5::write_attr(id, "nu", c.nu);
+  h5::write_attr(id, "density_diffusion", std::string(to_string(c.diffusion)));
+  h5::write_attr(id, "delta", c.delta);
+  h5::write_attr(id, "boundary", std::string("dbc"));
+  h5::write_attr(id, "boundary_friction", std::string(to_string(c.friction)));
+  h5::write_attr(id, "integrator", std::string(to_string(c.integrator)));
+  h5::write_attr(id, "cfl", c.cfl);
+  h5::write_attr(id, "dt_force_factor", c.dt_force_factor);
+  h5::write_attr(id, "dt_viscous_factor", c.dt_viscous_factor);
+  h5::write_attr(id, "dt_fixed", c.dt_fixed);
+  h5::write_attr(id, "t_end", c.t_end);
+  h5::write_attr(id, "output_interval", c.output_interval);
+  h5::write_attr(id, "probe_interval", c.probe_interval);
+  h5::write_attr(id, "checkpoint_interval", c.checkpoint_interval);
+  h5::write_attr(id, "domain_min", c.domain_min, 3);
+  h5::write_attr(id, "domain_max", c.domain_max, 3);
+  const long long per[3] = {c.periodic[0], c.periodic[1], c.periodic[2]};
+  h5::write_attr(id, "periodic", per, 3);
+  h5::write_attr(id, "rho_bounds", c.rho_bounds, 2);
+  h5::write_attr(id, "max_speed", c.max_speed);
+  if (!c.derivation.empty()) h5::write_attr(id, "derivation", c.derivation);
+}
+
+void create_probe_layout(hid_t f, const CaseProbes& q) {
+  h5::create_series(f, "/probes/time", H5T_NATIVE_DOUBLE, {}, "s", "time of the probe sample");
+  const struct {
+    const char* name;
+    hid_t t;
+    const char* units;
+    const char* ln;
+  } diag[] = {{"time", H5T_NATIVE_DOUBLE, "s", "simulated time"},
+              {"step", H5T_NATIVE_LLONG, "1", "time step index"},
+              {"dt", H5T_NATIVE_DOUBLE, "s", "time step"},
+              {"n_particles", H5T_NATIVE_LLONG, "1", "number of particles"},
+              {"kinetic_energy", H5T_NATIVE_DOUBLE, "J", "kinetic energy of the fluid"},
+              {"total_mass", H5T_NATIVE_DOUBLE, "kg", "mass of the fluid"},
+              {"max_density_error", H5T_NATIVE_DOUBLE, "1", "max |rho/rho0 - 1| over the fluid"},
+              {"wall_time", H5T_NATIVE_DOUBLE, "s", "wall-clock time since the start of the run"}};
+  for (const auto& d : diag) h5::create_series(f, std::string("/diagnostics/") + d.name, d.t, {}, d.units, d.ln);
+  const hsize_t G = q.gauges(), P = q.points(), F = q.forces();
+  if (G) {
+    h5::write_strings(f, "/probes/gauges/name", q.gauge_names);
+    h5::write_dataset(f, "/probes/gauges/position", H5T_NATIVE_DOUBLE, q.gauge_position.data(), {G, 3}, "m",
+                      "gauge line position (x, y, lower end z)");
+    h5::create_series(f, "/probes/gauges/level", H5T_NATIVE_DOUBLE, {G}, "m", "free-surface elevation z");
+  }
+  if (P) {
+    h5::write_strings(f, "/probes/points/name", q.point_names);
+    h5::write_dataset(f, "/probes/points/position", H5T_NATIVE_DOUBLE, q.point_position.data(), {P, 3}, "m",
+                      "point probe position");
+    h5::create_series(f, "/probes/points/velocity", H5T_NATIVE_DOUBLE, {P, 3}, "m/s",
+                      "Shepard-interpolated fluid velocity");
+    h5::create_series(f, "/probes/points/pressure", H5T_NATIVE_DOUBLE, {P}, "Pa",
+                      "Shepard-interpolated fluid pressure");
+  }
+  if (F) {
+    h5::write_strings(f, "/probes/forces/name", q.force_names);
+    h5::create_series(f, "/probes/forces/force", H5T_NATIVE_DOUBLE, {F, 3}, "N",
+                      "force of the fluid on the boundary group");
+    h5::create_series(f, "/probes/forces/torque", H5T_NATIVE_DOUBLE, {F, 3}, "N m",
+                      "torque of the fluid on the boundary group about its center");
+  }
+}
+
+}  // namespace
+
+ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const Solver& s)
+    : final_(final_path), case_(c) {
+  file_ = h5::create_file(part_path());
+  const hid_t f = file_.id();
+  h5::write_attr(f, "schema", std::string("hydrosph-results"));
+  h5::write_attr(f, "schema_version", 1LL);
+  h5::write_attr(f, "code_version", code_version());
+  h5::write_attr(f, "case_file", c.path);
+  h5::write_attr(f, "case_sha256", c.sha256);
+  h5::write_attr(f, "backend", s.backend());
+  h5::write_attr(f, "device", s.device());
+  h5::write_attr(f, "ranks", 1LL);
+  h5::write_attr(f, "dimension", (long long)c.config.dimension);
+  h5::write_attr(f, "title", c.config.title);
+  h5::write_attr(f, "status", std::string("running"));
+  copy_config(f, c.config);
+  h5::create_group(f, "/frames");
+  create_probe_layout(f, c.probes);
+}
+
+ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, long long probe_rows,
+                             long long frames)
+    : final_(final_path), case_(c), rows_(probe_rows), frames_(frames) {
+  if (!fs::exists(part_path()))
+    throw InputError(part_path() + ": the partial results of the interrupted run are needed to "
+                                   "restart (they are written beside the checkpoint)");
+  file_ = h5::open_file_rw(part_path());
+  const hid_t f = file_.id();
+  for (const char* d : {"/probes/time", "/diagnostics/time", "/diagnostics/step", "/diagnostics/dt",
+                        "/diagnostics/n_particles", "/diagnostics/kinetic_energy",
+                        "/diagnostics/total_mass", "/diagnostics/max_density_error",
+                        "/diagnostics/wall_time", "/probes/gauges/level", "/probes/points/velocity",
+                        "/probes/points/pressure", "/probes/forces/force", "/probes/forces/torque"})
+    if (h5::exists(f, d)) h5::truncate_rows(f, d, hsize_t(probe_rows));
+  // frames written after the checkpoint are dropped
+  for (long long k = frames;; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frames/%06lld", k);
+    if (!h5::exists(f, name)) break;
+    H5Ldelete(f, name, H5P_DEFAULT);
+  }
+  for (long long k = 0; k < frames; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frames/%06lld", k);
+    h5::Handle g = h5::open_group(f, name);
+    frame_times_.push_back(h5::read_attr_double(g.id(), "time", name));
+    frame_sizes_.push_back(h5::dataset_shape(f, std::string(name) + "/id", name)[0]);
+  }
+}
+
+ResultsWriter::~ResultsWriter() {
+  if (!done_ && file_) {
+    // an exception unwound past us: keep nothing that looks finished
+    file_.reset();
+  }
+}
+
+void ResultsWriter::write_frame(const HostState& s, double time, long long step) {
+  char name[32];
+  std::snprintf(name, sizeof name, "/frames/%06lld", frames_);
+  h5::Handle g = h5::create_group(file_.id(), name);
+  h5::write_attr(g.id(), "time", time);
+  h5::write_attr(g.id(), "step", step);
+  const hsize_t n = s.size();
+  std::vector<long long> id(s.id.begin(), s.id.end());
+  const TaitEos eos(case_.config.rho0, case_.config.c0, case_.config.gamma);
+  std::vector<float> p(n);
+  for (size_t i = 0; i < n; ++i) p[i] = eos.pressure(s.density[i]);
+  h5::write_dataset(g.id(), "id", H5T_NATIVE_LLONG, id.data(), {n}, "1", "particle row in case.h5");
+  h5::write_dataset(g.id(), "position", H5T_NATIVE_DOUBLE, s.position.data(), {n, 3}, "m", "position");
+  h5::write_dataset(g.id(), "velocity", H5T_NATIVE_FLOAT, s.velocity.data(), {n, 3}, "m/s", "velocity");
+  h5::write_dataset(g.id(), "density", H5T_NATIVE_FLOAT, s.density.data(), {n}, "kg/m3", "density");
+  h5::write_dataset(g.id(), "pressure", H5T_NATIVE_FLOAT, p.data(), {n}, "Pa", "pressure (Tait EOS)");
+  h5::write_dataset(g.id(), "kind", H5T_NATIVE_UINT8, s.kind.data(), {n}, "1", "0 fluid, 1 boundary");
+  ++frames_;
+  frame_times_.push_back(time);
+  frame_sizes_.push_back(n);
+  h5::Handle fr = h5::open_group(file_.id(), "/frames");
+  if (h5::has_attr(fr.id(), "count")) H5Adelete(fr.id(), "count");
+  h5::write_attr(fr.id(), "count", frames_);
+  H5Fflush(file_.id(), H5F_SCOPE_GLOBAL);
+}
+
+void ResultsWriter::write_sample(const ProbeSample& p, double wall) {
+  const hid_t f = file_.id();
+  h5::append_row(f, "/probes/time", H5T_NATIVE_DOUBLE, &p.time);
+  h5::append_row(f, "/diagnostics/time", H5T_NATIVE_DOUBLE, &p.time);
+  h5::append_row(f, "/diagnostics/step", H5T_NATIVE_LLONG, &p.step);
+  h5::append_row(f, "/diagnostics/dt", H5T_NATIVE_DOUBLE, &p.dt);
+  h5::append_row(f, "/diagnostics/n_particles", H5T_NATIVE_LLONG, &p.n_particles);
+  h5::append_row(f, "/diagnostics/kinetic_energy", H5T_NATIVE_DOUBLE, &p.kinetic_energy);
+  h5::append_row(f, "/diagnostics/total_mass", H5T_NATIVE_DOUBLE, &p.total_mass);
+  h5::append_row(f, "/diagnostics/max_density_error", H5T_NATIVE_DOUBLE, &p.max_density_error);
+  h5::append_row(f, "/diagnostics/wall_time", H5T_NATIVE_DOUBLE, &wall);
+  if (!p.gauge_level.empty()) h5::append_row(f, "/probes/gauges/level", H5T_NATIVE_DOUBLE, p.gauge_level.data());
+  if (!p.point_pressure.empty()) {
+    h5::append_row(f, "/probes/points/velocity", H5T_NATIVE_DOUBLE, p.point_velocity.data());
+    h5::append_row(f, "/probes/points/pressure", H5T_NATIVE_DOUBLE, p.point_pressure.data());
+  }
+  if (!p.force.empty()) {
+    h5::append_row(f, "/probes/forces/force", H5T_NATIVE_DOUBLE, p.force.data());
+    h5::append_row(f, "/probes/forces/torque", H5T_NATIVE_DOUBLE, p.torque.data());
+  }
+  ++rows_;
+}
+
+void ResultsWriter::write_xdmf(const std::string& xdmf_path, const std::string& h5_name) {
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+    << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (size_t k = 0; k < frame_times_.size(); ++k) {
+    char g[32];
+    std::snprintf(g, sizeof g, "/frames/%06zu", k);
+    const size_t n = frame_sizes_[k];
+    x.precision(17);
+    x << "   <Grid Name=\"frame" << k << "\" GridType=\"Uniform\">\n"
+      << "    <Time Value=\"" << frame_times_[k] << "\"/>\n"
+      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
+      << "    <Geometry GeometryType=\"XYZ\">\n"
+      << "     <DataItem Dimensions=\"" << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+      << h5_name << ":" << g << "/position</DataItem>\n    </Geometry>\n";
+    const struct {
+      const char *name, *type, *num;
+      int prec, comps;
+    } attrs[] = {{"velocity", "Vector", "Float", 4, 3},
+                 {"density", "Scalar", "Float", 4, 1},
+                 {"pressure", "Scalar", "Float", 4, 1},
+                 {"kind", "Scalar", "UChar", 1, 1},
+                 {"id", "Scalar", "Int", 8, 1}};
+    for (const auto& a : attrs) {
+      x << "    <Attribute Name=\"" << a.name << "\" AttributeType=\"" << a.type << "\" Center=\"Node\">\n"
+        << "     <DataItem Dimensions=\"" << n << (a.comps == 3 ? " 3" : "") << "\" NumberType=\"" << a.num
+        << "\" Precision=\"" << a.prec << "\" Format=\"HDF\">" << h5_name << ":" << g << "/" << a.name
+        << "</DataItem>\n    </Attribute>\n";
+    }
+    x << "   </Grid>\n";
+  }
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  const std::string tmp = xdmf_path + ".part";
+  std::ofstream(tmp) << x.str();
+  fs::rename(tmp, xdmf_path);
+}
+
+void ResultsWriter::finish(const RunSummary& r) {
+  const hid_t f = file_.id();
+  h5::write_attr(f, "status", std::string("complete"));
+  h5::write_attr(f, "steps", r.steps);
+  h5::write_attr(f, "wall_time", r.wall_time);
+  const double ps = r.wall_time > 0 ? double(r.particles) * double(r.steps) / r.wall_time : 0;
+  const double fe = r.wall_time > 0 ? double(r.particles) * double(r.force_evaluations) / r.wall_time : 0;
+  h5::write_attr(f, "particle_steps_per_second", ps);
+  h5::write_attr(f, "force_evaluations_per_second", fe);
+  h5::write_attr(f, "peak_device_bytes", (long long)r.peak_bytes);
+  file_.reset();
+  const fs::path final_path(final_);
+  fs::path xdmf = final_path;
+  xdmf.replace_extension(".xdmf");
+  write_xdmf(xdmf.string(), final_path.filename().string());
+  fs::rename(part_path(), final_);
+  done_ = true;
+}
+
+void ResultsWriter::fail(const std::string& why) {
+  if (done_) return;
+  if (file_) {
+    h5::write_attr(file_.id(), "status", std::string("failed: ") + why);
+    file_.reset();
+  }
+  const std::string failed = final_ + ".failed";
+  std::error_code ec;
+  fs::rename(part_path(), failed, ec);
+  done_ = true;
+}
+
+// ---------------------------------------------------------------- checkpoint
+
+void write_checkpoint(const std::string& path, const Case& c, const HostState& s,
+                      const SolverClock& k, long long probe_rows, long long frames,
+                      double next_probe, double next_frame, double next_checkpoint,
+                      const std::string& backend) {
+  const std::string tmp = path + ".part";
+  {
+    h5::Handle f = h5::create_file(tmp);
+    const hid_t id = f.id();
+    h5::write_attr(id, "schema", std::string("hydrosph-checkpoint"));
+    h5::write_attr(id, "schema_version", 1LL);
+    h5::write_attr(id, "case_sha256", c.sha256);
+    h5::write_attr(id, "backend", backend);
+    h5::write_attr(id, "time", k.time);
+    h5::write_attr(id, "step", k.step);
+    h5::write_attr(id, "dt_next", k.dt_next);
+    h5::write_attr(id, "probe_rows", probe_rows);
+    h5::write_attr(id, "frames", frames);
+    h5::write_attr(id, "next_probe", next_probe);
+    h5::write_attr(id, "next_frame", next_frame);
+    h5::write_attr(id, "next_checkpoint", next_checkpoint);
+    const hsize_t n = s.size();
+    h5::write_dataset(id, "position", H5T_NATIVE_DOUBLE, s.position.data(), {n, 3});
+    h5::write_dataset(id, "velocity", H5T_NATIVE_FLOAT, s.velocity.data(), {n, 3});
+    h5::write_dataset(id, "density", H5T_NATIVE_FLOAT, s.density.data(), {n});
+    h5::write_dataset(id, "mass", H5T_NATIVE_FLOAT, s.mass.data(), {n});
+    h5::write_dataset(id, "kind", H5T_NATIVE_UINT8, s.kind.data(), {n});
+    h5::write_dataset(id, "group", H5T_NATIVE_INT32, s.group.data(), {n});
+    h5::write_dataset(id, "id", H5T_NATIVE_INT32, s.id.data(), {n});
+  }
+  fs::rename(tmp, path);
+}
+
+CheckpointData read_checkpoint(const std::string& path, const Case& c) {
+  CheckpointData d;
+  h5::Handle f = h5::open_file_read(path);
+  const hid_t id = f.id();
+  const std::string w = path + ": ";
+  if (h5::read_attr_string(id, "schema", w + "schema") != "hydrosph-checkpoint")
+    throw InputError(w + "root attribute 'schema': expected 'hydrosph-checkpoint'");
+  if (h5::read_attr_int(id, "schema_version", w + "schema_version") != 1)
+    throw InputError(w + "root attribute 'schema_version': expected 1");
+  const std::string sha = h5::read_attr_string(id, "case_sha256", w + "case_sha256");
+  if (sha != c.sha256)
+    throw InputError(w + "was written for another case (case_sha256 " + sha + ", this case " +
+                     c.sha256 + ")");
+  d.backend = h5::read_attr_string(id, "backend", w + "backend");
+  d.clock.time = h5::read_attr_double(id, "time", w + "time");
+  d.clock.step = h5::read_attr_int(id, "step", w + "step");
+  d.clock.dt_next = h5::read_attr_double(id, "dt_next", w + "dt_next");
+  d.probe_rows = h5::read_attr_int(id, "probe_rows", w + "probe_rows");
+  d.frames = h5::read_attr_int(id, "frames", w + "frames");
+  d.next_probe = h5::read_attr_double(id, "next_probe", w + "next_probe");
+  d.next_frame = h5::read_attr_double(id, "next_frame", w + "next_frame");
+  d.next_checkpoint = h5::read_attr_double(id, "next_checkpoint", w + "next_checkpoint");
+  const auto n = h5::dataset_shape(id, "/density", w + "density")[0];
+  auto rd = [&](const char* name, hid_t t, void* out) {
+    h5::Handle ds(H5Dopen2(id, name, H5P_DEFAULT), H5Dclose);
+    if (H5Dread(ds.id(), t, H5S_ALL, H5S_ALL, H5P_DEFAULT, out) < 0)
+      throw InputError(w + "cannot read dataset " + name);
+  };
+  HostState& s = d.state;
+  s.position.resize(3 * n);
+  s.velocity.resize(3 * n);
+  s.density.resize(n);
+  s.mass.resize(n);
+  s.kind.resize(n);
+  s.group.resize(n);
+  s.id.resize(n);
+  rd("position", H5T_NATIVE_DOUBLE, s.position.data());
+  rd("velocity", H5T_NATIVE_FLOAT, s.velocity.data());
+  rd("density", H5T_NATIVE_FLOAT, s.density.data());
+  rd("mass", H5T_NATIVE_FLOAT, s.mass.data());
+  rd("kind", H5T_NATIVE_UINT8, s.kind.data());
+  rd("group", H5T_NATIVE_INT32, s.group.data());
+  rd("id", H5T_NATIVE_INT32, s.id.data());
+  return d;
+}
+
+}  // namespace hydrosph

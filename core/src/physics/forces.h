@@ -1,0 +1,109 @@
+// The particle interaction: continuity, momentum and the time-step terms of particle i
+// from its neighbours, for one combination of models chosen at compile time.
+//
+// WCSPH with dynamic boundary particles (Crespo, Gomez-Gesteira & Dalrymple 2007, CMC
+// 5:173): boundary particles (kind 1) obey continuity and the EOS but do not move; a fluid
+// particle sees fluid and boundary neighbours alike; a boundary particle sums over fluid
+// neighbours only. With r = x_i - x_j, v = v_i - v_j and grad_i W_ij = F r:
+//   continuity (Monaghan 1992, eq. 2.18):  drho_i/dt = sum_j m_j v . grad_i W_ij [+ D_i]
+//   momentum   (report section 2.2):        dv_i/dt  = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2)
+//                                                      grad_i W_ij + viscous terms + g
+#pragma once
+
+#include "neighbours/neighbour_loop.h"
+#include "physics/density_diffusion.h"
+#include "physics/viscosity.h"
+
+namespace hydrosph {
+
+struct ForcesArgs {
+  const float4v* poscell;
+  const float4v* velrho;  // (vx, vy, vz, rho)
+  const float* mass;
+  const uint8_t* kind;
+  const uint32_t* cell_start;
+  float4v* ace;      // out: (ax, ay, az, drho/dt)
+  float2v* dtterm;   // out: (|a|, signal speed c_i + max_j h|v.r|/(r^2+eta^2))
+  uint32_t n;
+  bool boundary_forces;  // also sum the fluid force on boundary particles (force probes)
+};
+
+template <int D, class Kernel, ViscosityType Visc, DiffusionType Diff>
+struct ForcesEvaluator {
+  ForcesArgs a;
+  CellGrid grid;
+  PhysicsParams p;
+  Kernel kern;
+
+  HYDROSPH_HD void operator()(uint32_t i) const {
+    const float4v pi = a.poscell[i];
+    const float4v vi = a.velrho[i];
+    const bool fluid_i = a.kind[i] == kFluid;
+    const float rhoi = vi.w;
+    const float pr_i = p.eos.pressure(rhoi) / (rhoi * rhoi);
+    const float ci = p.eos.sound_speed(rhoi);
+    const bool want_momentum = fluid_i || a.boundary_forces;
+    float ax = 0.f, ay = 0.f, az = 0.f, ar = 0.f, visc_dt = 0.f;
+
+    for_each_neighbour(grid, a.cell_start, a.poscell, pi,
+                       [&](uint32_t j, float rx, float ry, float rz) {
+      const float r2 = rx * rx + ry * ry + rz * rz;
+      if (r2 >= p.support2 || r2 < 1e-18f) return;  // outside the support, or i itself
+      const uint8_t kj = a.kind[j];
+      if (!fluid_i && kj != kFluid) return;  // boundary-boundary pairs do not interact
+      const float4v vj = a.velrho[j];
+      const float mj = a.mass[j];
+      const float r = sqrtf(r2);
+      const float f = kern.f(r);
+      const float vx = vi.x - vj.x, vy = vi.y - vj.y, vz = vi.z - vj.z;
+      const float vr = vx * rx + vy * ry + vz * rz;
+      ar += mj * f * vr;  // m_j v_ij . grad_i W_ij
+      if constexpr (Diff == DiffusionType::molteni_colagrossi2009) {
+        if (fluid_i && kj == kFluid)
+          ar += density_diffusion_molteni_colagrossi2009(p, rhoi, vj.w, mj, r2, f);
+      } else if constexpr (Diff == DiffusionType::fourtakas2019) {
+        if (fluid_i && kj == kFluid)
+          ar += density_diffusion_fourtakas2019(p, rhoi, vj.w, mj, r2, f, rx, ry, rz);
+      }
+      if (!want_momentum) return;
+      const float rhoj = vj.w;
+      // Pressure term; each pair's acceleration is gathered in (px, py, pz) so that the
+      // frictionless boundary variants can act on it as a whole.
+      const float prs = -mj * (pr_i + p.eos.pressure(rhoj) / (rhoj * rhoj)) * f;
+      float px = prs * rx, py = prs * ry, pz = prs * rz;
+      const bool mixed = (kj != kFluid) != !fluid_i;  // fluid-boundary pair
+      const bool viscous = !(mixed && p.friction == BoundaryFriction::no_viscous);
+      if (viscous) {
+        if constexpr (Visc == ViscosityType::artificial) {
+          artificial_viscosity_monaghan1992(p, mj, rhoi, rhoj, ci, p.eos.sound_speed(rhoj), vr, r2,
+                                            f, rx, ry, rz, px, py, pz);
+        } else {
+          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, vx, vy, vz, px, py, pz);
+        }
+      }
+      if (mixed && p.friction == BoundaryFriction::no_tangential) {
+        // Report section 3.5: keep only the component along the pair direction.
+        const float s = (px * rx + py * ry + pz * rz) / r2;
+        px = s * rx;
+        py = s * ry;
+        pz = s * rz;
+      }
+      ax += px;
+      ay += py;
+      az += pz;
+      // Viscous signal speed of Monaghan & Kos 1999 for the CFL condition.
+      visc_dt = fmax_hd(visc_dt, p.h * fabsf(vr) / (r2 + p.eta2));
+    });
+
+    if (fluid_i) {
+      ax += p.g[0];
+      ay += p.g[1];
+      az += p.g[2];
+    }
+    a.ace[i] = float4v{ax, ay, az, ar};
+    const float amag = fluid_i ? sqrtf(ax * ax + ay * ay + az * az) : 0.f;
+    a.dtterm[i] = float2v{amag, ci + visc_dt};
+  }
+};
+
+}  // namespace hydrosph

@@ -1,0 +1,155 @@
+// Time integration: the two stages of the predictor-corrector of the report (section 2.3)
+// and of the symplectic position-Verlet scheme (Leimkuhler 1996, as in DualSPHysics,
+// Dominguez et al. 2022, Comput. Part. Mech. 9:867, eq. 31-34).
+//
+// State A (pos, velrho) holds time n and is overwritten by the corrector with n+1; the
+// predictor writes the intermediate state into B, which the second force evaluation
+// reads. Fluid particles move; dynamic boundary particles (Crespo et al. 2007) keep their
+// position and zero velocity and integrate density only, clamped from below at rho0 so
+// that a boundary never pulls fluid in (DualSPHysics does the same).
+#pragma once
+
+#include "neighbours/cell_grid.h"
+#include "physics/physics_params.h"
+
+namespace hydrosph {
+
+enum ErrorFlags : uint32_t { kErrOutside = 1u, kErrNonFinite = 2u };
+
+struct StageArgs {
+  double3v* pos_a;
+  float4v* velrho_a;
+  double3v* pos_b;
+  float4v* velrho_b;
+  float4v* poscell;
+  const float4v* ace;
+  const uint8_t* kind;
+  uint32_t* error_flag;
+  double dt;
+  float rho0;
+};
+
+HYDROSPH_HD bool finite4(const float4v& v) {
+  return finite_hd(v.x) && finite_hd(v.y) && finite_hd(v.z) && finite_hd(v.w);
+}
+
+// Predictor-corrector, predictor:  V* = V_n + F* dt/2,  X* = X_n + V* dt/2,
+// rho* = rho_n + D* dt/2. Particles stay in the cell they were sorted into.
+struct PredictorPC {
+  StageArgs s;
+  CellGrid grid;
+  HYDROSPH_HD void operator()(uint32_t i) const {
+    const float4v v0 = s.velrho_a[i];
+    const float4v acc = s.ace[i];
+    const float hdt = float(0.5 * s.dt);
+    const uint32_t cell = float_as_uint(s.poscell[i].w);
+    if (s.kind[i] == kFluid) {
+      const float4v v{v0.x + acc.x * hdt, v0.y + acc.y * hdt, v0.z + acc.z * hdt, v0.w + acc.w * hdt};
+      const double3v x0 = s.pos_a[i];
+      const double3v x{x0.x + double(v.x) * (0.5 * s.dt), x0.y + double(v.y) * (0.5 * s.dt),
+                       x0.z + double(v.z) * (0.5 * s.dt)};
+      s.pos_b[i] = x;
+      s.velrho_b[i] = v;
+      s.poscell[i] = grid.relocate_in_cell(x, cell);
+      if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
+    } else {
+      const float rho = fmax_hd(v0.w + acc.w * hdt, s.rho0);
+      s.pos_b[i] = s.pos_a[i];
+      s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
+      if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
+    }
+  }
+};
+
+// Predictor-corrector, corrector:  V_{n+1} = V_n + F** dt,  X_{n+1} = X_n + V_c dt with
+// V_c = V_n + F** dt/2,  rho_{n+1} = rho_n + D** dt. Re-bins the particle.
+struct CorrectorPC {
+  StageArgs s;
+  CellGrid grid;
+  HYDROSPH_HD void operator()(uint32_t i) const {
+    const float4v v0 = s.velrho_a[i];
+    const float4v acc = s.ace[i];
+    const float dt = float(s.dt);
+    if (s.kind[i] == kFluid) {
+      const float vcx = v0.x + 0.5f * dt * acc.x, vcy = v0.y + 0.5f * dt * acc.y,
+                  vcz = v0.z + 0.5f * dt * acc.z;
+      const float4v v{v0.x + acc.x * dt, v0.y + acc.y * dt, v0.z + acc.z * dt, v0.w + acc.w * dt};
+      double3v x = s.pos_a[i];
+      x.x += double(vcx) * s.dt;
+      x.y += double(vcy) * s.dt;
+      x.z += double(vcz) * s.dt;
+      bool outside;
+      s.poscell[i] = grid.locate(x, outside);
+      s.pos_a[i] = x;
+      s.velrho_a[i] = v;
+      if (outside) raise_flag(s.error_flag, kErrOutside);
+      if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
+    } else {
+      const float rho = fmax_hd(v0.w + acc.w * dt, s.rho0);
+      s.velrho_a[i].w = rho;
+      if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
+    }
+  }
+};
+
+// Symplectic, predictor:  X_{n+1/2} = X_n + dt/2 V_n,  V_{n+1/2} = V_n + dt/2 F_n,
+// rho_{n+1/2} = rho_n + dt/2 D_n.
+struct PredictorSymplectic {
+  StageArgs s;
+  CellGrid grid;
+  HYDROSPH_HD void operator()(uint32_t i) const {
+    const float4v v0 = s.velrho_a[i];
+    const float4v acc = s.ace[i];
+    const float hdt = float(0.5 * s.dt);
+    const uint32_t cell = float_as_uint(s.poscell[i].w);
+    if (s.kind[i] == kFluid) {
+      const double3v x0 = s.pos_a[i];
+      const double3v x{x0.x + double(v0.x) * (0.5 * s.dt), x0.y + double(v0.y) * (0.5 * s.dt),
+                       x0.z + double(v0.z) * (0.5 * s.dt)};
+      const float4v v{v0.x + acc.x * hdt, v0.y + acc.y * hdt, v0.z + acc.z * hdt, v0.w + acc.w * hdt};
+      s.pos_b[i] = x;
+      s.velrho_b[i] = v;
+      s.poscell[i] = grid.relocate_in_cell(x, cell);
+      if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
+    } else {
+      const float rho = fmax_hd(v0.w + acc.w * hdt, s.rho0);
+      s.pos_b[i] = s.pos_a[i];
+      s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
+      if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
+    }
+  }
+};
+
+// Symplectic, corrector:  V_{n+1} = V_n + dt F_{n+1/2},  X_{n+1} = X_n + dt (V_n + V_{n+1})/2,
+// rho_{n+1} = rho_n (2 - eps)/(2 + eps),  eps = -(D_{n+1/2} / rho_{n+1/2}) dt.
+struct CorrectorSymplectic {
+  StageArgs s;
+  CellGrid grid;
+  HYDROSPH_HD void operator()(uint32_t i) const {
+    const float4v v0 = s.velrho_a[i];
+    const float4v acc = s.ace[i];
+    const float rho_half = s.velrho_b[i].w;
+    const float dt = float(s.dt);
+    const float eps = -(acc.w / rho_half) * dt;
+    const float rho = v0.w * (2.f - eps) / (2.f + eps);
+    if (s.kind[i] == kFluid) {
+      const float4v v{v0.x + acc.x * dt, v0.y + acc.y * dt, v0.z + acc.z * dt, rho};
+      double3v x = s.pos_a[i];
+      x.x += 0.5 * s.dt * (double(v0.x) + double(v.x));
+      x.y += 0.5 * s.dt * (double(v0.y) + double(v.y));
+      x.z += 0.5 * s.dt * (double(v0.z) + double(v.z));
+      bool outside;
+      s.poscell[i] = grid.locate(x, outside);
+      s.pos_a[i] = x;
+      s.velrho_a[i] = v;
+      if (outside) raise_flag(s.error_flag, kErrOutside);
+      if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
+    } else {
+      const float rb = fmax_hd(rho, s.rho0);
+      s.velrho_a[i].w = rb;
+      if (!finite_hd(rb)) raise_flag(s.error_flag, kErrNonFinite);
+    }
+  }
+};
+
+}  // namespace hydrosph

@@ -1,0 +1,63 @@
+// Cell grid and memory footprint of a case (shared by both backends and the estimate).
+#pragma once
+
+#include <cmath>
+
+#include "hydrosph/case.h"
+#include "neighbours/cell_grid.h"
+
+namespace hydrosph {
+
+// Device bytes per particle: state A and B and a spare for the sort (3 x 24 B positions,
+// 5 float4 arrays: velrho A, B, spare, poscell, ace), dt terms (8), mass + spare (8), kind
+// + spare (2), group, id, int spare (12), sort keys/permutation with their spares (16).
+constexpr size_t kDeviceBytesPerParticle = 3 * 24 + 5 * 16 + 8 + 8 + 2 + 12 + 16;
+
+// Cells of at least the kernel support 2h. Along a periodic axis the cell size divides the
+// period exactly, so that wrapped cells line up.
+inline CellGrid make_cell_grid(const CaseConfig& c) {
+  CellGrid g;
+  const double support = 2.0 * c.h;
+  uint64_t total = 1;
+  for (int a = 0; a < 3; ++a) {
+    g.origin[a] = c.domain_min[a];
+    g.length[a] = c.domain_max[a] - c.domain_min[a];
+    g.periodic[a] = c.periodic[a];
+    g.active[a] = !(c.dimension == 2 && a == 1);
+    if (!g.active[a]) {
+      g.n[a] = 1;
+      g.cs[a] = 1.f;
+      g.origin[a] = 0;
+      g.length[a] = 0;
+      g.periodic[a] = 0;
+      continue;
+    }
+    if (g.periodic[a]) {
+      g.n[a] = std::max(1, int(std::floor(g.length[a] / support)));
+      g.cs[a] = float(g.length[a] / g.n[a]);
+      // float rounding must not make the cell smaller than the support
+      while (double(g.cs[a]) < support && g.n[a] > 1) {
+        --g.n[a];
+        g.cs[a] = float(g.length[a] / g.n[a]);
+      }
+    } else {
+      g.n[a] = std::max(1, int(std::ceil(g.length[a] / support)));
+      g.cs[a] = float(support);
+      if (double(g.cs[a]) < support) g.cs[a] = std::nextafter(float(support), 1e30f);
+      // the upper face belongs to the last cell: locate() clamps
+    }
+    total *= uint64_t(g.n[a]);
+  }
+  if (total >= 0xffffffffull)
+    throw InputError("/config: domain_min/domain_max give " + std::to_string(total) +
+                     " cells of size 2h; at most 4294967294 are supported (shrink the domain)");
+  g.ncells = uint32_t(total);
+  return g;
+}
+
+inline size_t estimate_bytes(size_t n, uint32_t ncells, size_t probe_points) {
+  return n * kDeviceBytesPerParticle + (size_t(ncells) + 1) * 4 + probe_points * 48 +
+         n * 8 /* radix sort workspace, about one key+value pair per particle */ + (16u << 20);
+}
+
+}  // namespace hydrosph

@@ -1,0 +1,202 @@
+// The run loop: when to sample probes, write frames and checkpoints, how to report
+// progress and what to do on a blow-up. Backend-independent host code.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+
+#include "hydrosph/solver.h"
+#include "io/results_writer.h"
+
+namespace hydrosph {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--:--";
+  const long t = long(s + 0.5);
+  char b[32];
+  std::snprintf(b, sizeof b, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  return b;
+}
+
+// Finds the particle that made the run fail and says where and when.
+std::string locate_blow_up(const Case& c, const HostState& s, double time, long long step,
+                           const std::string& reason) {
+  const CaseConfig& k = c.config;
+  std::ostringstream m;
+  m.precision(6);
+  m << "blow-up at t = " << time << " s (step " << step << "): " << reason;
+  for (size_t i = 0; i < s.size(); ++i) {
+    const double* x = &s.position[3 * i];
+    const float* v = &s.velocity[3 * i];
+    const double speed = std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2]);
+    std::string what;
+    if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2]) || !std::isfinite(speed) ||
+        !std::isfinite(s.density[i]))
+      what = "non-finite state";
+    else if (s.density[i] < k.rho_bounds[0] || s.density[i] > k.rho_bounds[1])
+      what = "density " + std::to_string(s.density[i]) + " kg/m3 outside rho_bounds [" +
+             std::to_string(k.rho_bounds[0]) + ", " + std::to_string(k.rho_bounds[1]) + "]";
+    else if (s.kind[i] == kFluid && speed > k.max_speed)
+      what = "speed " + std::to_string(speed) + " m/s above max_speed " + std::to_string(k.max_speed);
+    else {
+      for (int a = 0; a < 3; ++a)
+        if (!(k.dimension == 2 && a == 1) && !k.periodic[a] &&
+            (x[a] < k.domain_min[a] || x[a] > k.domain_max[a]))
+          what = "left the domain along axis " + std::to_string(a);
+    }
+    if (!what.empty()) {
+      m << "; first offending particle: id " << s.id[i] << " (" << (s.kind[i] == kFluid ? "fluid" : "boundary")
+        << ") at (" << x[0] << ", " << x[1] << ", " << x[2] << ") m: " << what;
+      break;
+    }
+  }
+  return m.str();
+}
+
+}  // namespace
+
+RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
+  const CaseConfig& k = c.config;
+  const double inf = std::numeric_limits<double>::infinity();
+  const fs::path results(o.results_path);
+  const std::string checkpoint =
+      o.checkpoint_path.empty() ? (results.parent_path() / "checkpoint.h5").string() : o.checkpoint_path;
+  double next_probe = 0, next_frame = 0, next_cp = k.checkpoint_interval > 0 ? k.checkpoint_interval : inf;
+  std::unique_ptr<ResultsWriter> w;
+  HostState st;
+  const bool restart = !o.restart_path.empty();
+  if (restart) {
+    CheckpointData cp = read_checkpoint(o.restart_path, c);
+    if (cp.backend != s.backend())
+      throw InputError(o.restart_path + ": written by the " + cp.backend + " backend; restart with --backend " +
+                       cp.backend + " (bit-identical restart needs the same backend)");
+    s.restore(cp.state, cp.clock);
+    next_probe = cp.next_probe;
+    next_frame = cp.next_frame;
+    next_cp = cp.next_checkpoint;
+    if (o.write_results) w = std::make_unique<ResultsWriter>(o.results_path, c, cp.probe_rows, cp.frames);
+  } else if (o.write_results) {
+    w = std::make_unique<ResultsWriter>(o.results_path, c, s);
+  }
+  const auto t0 = Clock::now();
+  auto wall = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  auto advance = [](double& next, double interval, double t) {
+    if (interval <= 0) {
+      next = std::numeric_limits<double>::infinity();
+      return;
+    }
+    while (next <= t * (1 + 1e-12) + 1e-300) next += interval;
+  };
+  auto fail = [&](const std::string& reason) {
+    s.download(st);
+    const SolverClock ck = s.clock();
+    const std::string msg = locate_blow_up(c, st, ck.time, ck.step, reason);
+    if (w) w->fail(msg);
+    throw BlowUpError(msg);
+  };
+  auto check_sample = [&](const ProbeSample& p) {
+    const double worst = p.max_density_error * k.rho0;
+    if (!std::isfinite(p.max_density_error) || !std::isfinite(p.max_speed))
+      fail("non-finite density or velocity");
+    if (k.rho0 + worst > k.rho_bounds[1] || k.rho0 - worst < k.rho_bounds[0]) {
+      s.download(st);
+      for (size_t i = 0; i < st.size(); ++i)
+        if (st.kind[i] == kFluid && (st.density[i] < k.rho_bounds[0] || st.density[i] > k.rho_bounds[1]))
+          fail("density out of rho_bounds");
+    }
+    if (p.max_speed > k.max_speed) fail("fluid speed above max_speed");
+  };
+
+  if (!restart && w) {
+    s.download(st);
+    w->write_frame(st, 0.0, 0);
+    next_frame = 0;
+    advance(next_frame, k.output_interval, 0.0);
+  }
+  const bool tty = isatty(STDERR_FILENO);
+  double last_report = 0;
+  long long steps_here = 0;
+  const SolverClock start = s.clock();
+  double last_sample_time = -inf;
+  const double t_stop = k.t_end * (1 - 1e-12);
+  while (s.clock().time < t_stop && (o.max_steps < 0 || steps_here < o.max_steps)) {
+    const bool want = s.clock().time >= next_probe * (1 - 1e-12);
+    ProbeSample ps;
+    s.step(want ? &ps : nullptr);
+    ++steps_here;
+    if (s.error_flags() != 0 || !std::isfinite(s.last_dt()) || !(s.last_dt() > 0))
+      fail(s.error_flags() & 1u ? "a particle left the domain" : "non-finite state or time step");
+    if (want) {
+      check_sample(ps);
+      if (w) w->write_sample(ps, wall());
+      last_sample_time = ps.time;
+      advance(next_probe, k.probe_interval, ps.time);
+    }
+    const SolverClock ck = s.clock();
+    if (w && ck.time >= next_frame * (1 - 1e-12) && ck.time < t_stop) {
+      s.download(st);
+      w->write_frame(st, ck.time, ck.step);
+      advance(next_frame, k.output_interval, ck.time);
+    }
+    if (ck.time >= next_cp * (1 - 1e-12) && ck.time < t_stop) {
+      s.download(st);
+      advance(next_cp, k.checkpoint_interval, ck.time);
+      write_checkpoint(checkpoint, c, st, ck, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
+                       next_frame, next_cp, s.backend());
+    }
+    const double wt = wall();
+    if (!o.quiet && wt - last_report >= (tty ? 1.0 : 10.0)) {
+      last_report = wt;
+      const double sps = double(ck.step - start.step) / wt;
+      const double eta = (k.t_end - ck.time) / std::max(ck.time - start.time, 1e-300) * wt;
+      std::fprintf(stderr, "%st = %.4g / %.4g s  step %lld  dt %.3g s  %.3g steps/s  ETA %s%s",
+                   tty ? "\r" : "", ck.time, k.t_end, ck.step, s.last_dt(), sps, hms(eta).c_str(),
+                   tty ? "   " : "\n");
+      std::fflush(stderr);
+    }
+  }
+  if (tty && !o.quiet) std::fputc('\n', stderr);
+  // Final state: probes (if not sampled at this very time), frame and checkpoint.
+  const SolverClock end = s.clock();
+  ProbeSample ps = s.sample_now();
+  check_sample(ps);
+  if (s.error_flags() != 0) fail("non-finite state");
+  if (w && end.time > last_sample_time) w->write_sample(ps, wall());
+  s.download(st);
+  if (w) w->write_frame(st, end.time, end.step);
+  advance(next_probe, k.probe_interval, end.time);
+  advance(next_frame, k.output_interval, end.time);
+  write_checkpoint(checkpoint, c, st, end, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
+                   next_frame, next_cp, s.backend());
+  RunSummary r;
+  r.steps = end.step - start.step;
+  r.particles = (long long)c.particles.size();
+  r.force_evaluations = s.force_evaluations();
+  r.sim_time = end.time - start.time;
+  r.wall_time = wall();
+  r.peak_bytes = s.peak_bytes();
+  if (w) w->finish(r);
+  if (!o.quiet) {
+    const double pe = r.wall_time > 0 ? double(r.particles) * double(r.force_evaluations) / r.wall_time : 0;
+    std::fprintf(stderr,
+                 "hydrosph-solve: %lld particles, %lld steps to t = %.6g s in %.3f s wall (%s, %s)\n"
+                 "  %.3e particle-steps/s, %.3e particle force-evaluations/s, peak %s memory %.1f MiB (%zu B/particle)\n",
+                 r.particles, r.steps, end.time, r.wall_time, s.backend().c_str(), s.device().c_str(),
+                 r.wall_time > 0 ? double(r.particles) * double(r.steps) / r.wall_time : 0.0, pe,
+                 s.backend() == "cuda" ? "device" : "solver", double(r.peak_bytes) / (1024.0 * 1024.0),
+                 s.bytes_per_particle());
+  }
+  return r;
+}
+
+}  // namespace hydrosph

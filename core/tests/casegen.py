@@ -1,0 +1,126 @@
+"""Small h5py case writers for the solver's tests (docs/formats.md, case.h5 version 1).
+
+Until the scene API of hydrosph.preprocess is used here, these build the analytic test
+cases directly: lattices of fluid particles and layers of dynamic boundary particles.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+G = 9.81
+
+
+def solver_path() -> Path:
+    return Path(os.environ.get("HYDROSPH_SOLVER", REPO / "build" / "cpu" / "hydrosph-solve"))
+
+
+def run_solver(case: Path, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [str(solver_path()), str(case), "--quiet", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def lattice(lo, hi, dp, dim):
+    """Cell-centred lattice filling the box [lo, hi] (x-z plane in 2D)."""
+    axes = [np.arange(lo[a] + dp / 2, hi[a] - dp / 4, dp) for a in range(3)]
+    if dim == 2:
+        axes[1] = np.array([0.0])
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grid], axis=1)
+
+
+def box_walls(lo, hi, dp, layers, dim, open_top=True, periodic=(False, False, False)):
+    """Boundary particles in `layers` layers outside the box [lo, hi] (its walls and bed)."""
+    pad = layers * dp
+    outer_lo = [lo[a] - (0 if periodic[a] else pad) for a in range(3)]
+    outer_hi = [hi[a] + (0 if periodic[a] else pad) for a in range(3)]
+    if open_top:
+        outer_hi[2] = hi[2]
+    pts = lattice(outer_lo, outer_hi, dp, dim)
+    inside = np.ones(len(pts), bool)
+    for a in range(3):
+        if dim == 2 and a == 1:
+            continue
+        inside &= (pts[:, a] > lo[a]) & (pts[:, a] < hi[a])
+    return pts[~inside]
+
+
+def default_config(dim, dp, **kw):
+    cfg = dict(
+        dimension=dim,
+        dp=dp,
+        h=1.3 * dp,
+        kernel="wendland_c2",
+        rho0=1000.0,
+        c0=20.0,
+        gamma=7.0,
+        gravity=[0.0, 0.0, -G],
+        viscosity="artificial",
+        alpha=0.1,
+        density_diffusion="fourtakas2019",
+        delta=0.1,
+        boundary="dbc",
+        integrator="predictor_corrector",
+        cfl=0.3,
+        t_end=0.1,
+        output_interval=0.0,
+        probe_interval=0.01,
+    )
+    cfg.update(kw)
+    return cfg
+
+
+def write_case(path, fluid, boundary, config, rho_fluid=None, vel=None, probes=None, group=None):
+    """Writes case.h5. rho_fluid: per-fluid-particle densities (default rho0)."""
+    dim = config["dimension"]
+    rho0 = config["rho0"]
+    dp = config["dp"]
+    nf, nb = len(fluid), len(boundary)
+    pos = np.concatenate([fluid, boundary]).astype(np.float64)
+    rho = np.full(nf + nb, rho0)
+    if rho_fluid is not None:
+        rho[:nf] = rho_fluid
+    mass = np.full(nf + nb, rho0 * dp**dim)
+    v = np.zeros((nf + nb, 3))
+    if vel is not None:
+        v[:nf] = vel
+    kind = np.concatenate([np.zeros(nf, np.uint8), np.ones(nb, np.uint8)])
+    grp = np.zeros(nf + nb, np.int32) if group is None else group
+    with h5py.File(path, "w") as f:
+        f.attrs["schema"] = "hydrosph-case"
+        f.attrs["schema_version"] = 1
+        f.attrs["title"] = "core test case"
+        p = f.create_group("particles")
+        p["position"] = pos
+        p["velocity"] = v
+        p["density"] = rho
+        p["mass"] = mass
+        p["kind"] = kind
+        p["group"] = grp
+        c = f.create_group("config")
+        for k, val in config.items():
+            c.attrs[k] = val
+        for kind_name, items in (probes or {}).items():
+            g = f.create_group(f"probes/{kind_name}")
+            for k, val in items.items():
+                if k == "name":
+                    g[k] = np.array(val, dtype=h5py.string_dtype())
+                else:
+                    g[k] = np.asarray(val)
+    return path
+
+
+def hydrostatic_rho(z, surface, rho0=1000.0, c0=20.0, gamma=7.0):
+    """Density of a fluid at rest under gravity (Tait EOS inverted at rho0 g depth)."""
+    b = c0**2 * rho0 / gamma
+    return rho0 * (1 + rho0 * G * (surface - z) / b) ** (1 / gamma)
