@@ -45,7 +45,9 @@ def time_average(obj: XrObj, start: float, end: float, *, dim: str = "time") -> 
             f"averaging window [{start}, {end}) s is not inside {name}, which covers [{t0}, {t1}] s"
         )
     t = obj[dim]
-    out = obj.where((t >= start) & (t < end), drop=True).mean(dim, keep_attrs=True)
+    # skipna=False: a NaN sample (a dry point probe) makes the average NaN instead of an
+    # average over fewer samples that looks like a full one.
+    out = obj.where((t >= start) & (t < end), drop=True).mean(dim, skipna=False, keep_attrs=True)
     return out.assign_attrs(averaging_window=f"[{start}, {end}) s")
 
 
@@ -78,6 +80,7 @@ def window_averages(
     starts = start + length * np.arange(n)
     parts = [time_average(obj, s, s + length, dim=dim) for s in starts]
     out = xr.concat(parts, dim="window")
+    out.attrs["averaging_window"] = f"consecutive {length:g} s windows from {start:g} s"
     return out.assign_coords(
         window_start=("window", starts, {"units": "s", "long_name": "window start"}),
         window_end=("window", starts + length, {"units": "s", "long_name": "window end"}),
@@ -220,7 +223,7 @@ def _front_of_frame(x: np.ndarray, pos: np.ndarray, radius: float, min_neighbour
 def front_position(
     results: Results | str | os.PathLike,
     *,
-    axis: int = 0,
+    axis: int | str = 0,
     origin: float = 0.0,
     radius: float | None = None,
     min_neighbours: int = 2,
@@ -236,8 +239,14 @@ def front_position(
     Oka (1996): the leading edge of the connected water along the floor, from the wall
     (``origin``) the column leaned on.
 
-    Frames are read one at a time (positions and kinds only).
+    ``axis``: 0/1/2 or "x"/"y"/"z", the direction the surge runs in (+). Frames are read
+    one at a time (positions and kinds only). The front is at particle centres, dp/2
+    behind the water's edge: pass ``origin = wall - dp/2`` to measure to the edge.
     """
+    if isinstance(axis, str):
+        if axis not in ("x", "y", "z"):
+            raise ValueError(f"front_position: axis must be x, y, z or 0-2, not {axis!r}")
+        axis = "xyz".index(axis)
     own = not isinstance(results, Results)
     res = open_results(results) if own else results
     try:

@@ -61,6 +61,13 @@ def timeseries_figure(
         ax.plot(lab[dim].values, lab.values, color="k", lw=1.2, label=lab_label)
     for label, da in sim.items():
         ax.plot(da[dim].values, da.values, lw=1.0, label=label)
+    if lab is not None and sim:  # metrics are over the overlap: show that span
+        t_sim = np.concatenate([da[dim].values for da in sim.values()])
+        t0 = max(lab[dim].values.min(), t_sim.min())
+        t1 = min(lab[dim].values.max(), t_sim.max())
+        if t1 > t0:
+            pad = 0.03 * (t1 - t0)
+            ax.set_xlim(t0 - pad, t1 + pad)
     ref = lab if lab is not None else next(iter(sim.values()), None)
     if ref is not None:
         ax.set_ylabel(_label(ref, "value"))

@@ -106,14 +106,16 @@ def open_source(path: str | os.PathLike) -> Results | xr.Dataset:
     if path.suffix == ".nc":
         if not path.exists():
             raise FileNotFoundError(f"{path}: probes file does not exist")
-        return open_probes(path)
+        ds = open_probes(path)
+        ds.attrs["source_file"] = str(path)
+        return ds
     return open_results(path)
 
 
 def _source_name(source: Results | xr.Dataset) -> str:
     if isinstance(source, Results):
         return str(source.path)
-    return str(source.attrs.get("history", "probes.nc")).split(" from ")[-1]
+    return str(source.attrs.get("source_file", "probes.nc"))
 
 
 def simulated_series(source: Results | xr.Dataset, sim: dict) -> xr.DataArray:

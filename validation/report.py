@@ -111,9 +111,6 @@ def _check_runs(runs: Sequence[Mapping]) -> None:
         if r["status"] == "failed" and not r.get("message"):
             raise ReportError(f"run {r['run_id']}: failed without a 'message'")
         if r["status"] == "ok":
-            for k in ("wall_time", "device", "backend", "code_version"):
-                if k not in r:
-                    raise ReportError(f"run {r['run_id']}: missing {k!r}")
             src = _source_path(r)
             if src is None or not src.exists():
                 raise ReportError(f"run {r['run_id']}: results/probes_nc file {src} does not exist")
@@ -147,6 +144,7 @@ def build_report(
     """Build the study's report in ``out_dir`` (e.g. ``reports/<study>``); return the
     path of its index.html. See validation/README.md for the run dicts and options."""
     _check_runs(runs)
+    runs = [dict(r) for r in runs]  # filled in below; the caller's dicts stay as they are
     try:
         comps = check_lab_spec(dict(lab_spec))
     except LabSpecError as exc:
@@ -188,6 +186,7 @@ def build_report(
             finally:
                 if isinstance(source, Results):
                     source.close()
+            _fill_provenance(r, file_attrs)
         except (LabSpecError, TimeOverlapError, ValueError, KeyError, OSError) as exc:
             if isinstance(exc, ReportError):
                 raise
@@ -234,6 +233,24 @@ def build_report(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out_dir / "index.html"
+
+
+PROVENANCE_KEYS = ("wall_time", "device", "backend", "code_version")
+
+
+def _fill_provenance(run: dict, file_attrs: Mapping) -> None:
+    """Take what the run dict lacks from the results file (probes.nc: hydrosph_*)."""
+    for k in PROVENANCE_KEYS:
+        if run.get(k) is None:
+            run[k] = file_attrs.get(k, file_attrs.get(f"hydrosph_{k}"))
+        if run[k] is None:
+            raise ReportError(f"run {run['run_id']}: no {k!r} in the run dict nor in its file")
+    try:
+        run["wall_time"] = float(run["wall_time"])
+    except (TypeError, ValueError):
+        raise ReportError(
+            f"run {run['run_id']}: wall_time {run['wall_time']!r} is not a number"
+        ) from None
 
 
 def _velocity_field(source, spec: Mapping, rid: str) -> dict:

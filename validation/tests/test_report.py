@@ -124,3 +124,13 @@ def test_failed_rebuild_keeps_the_previous_report(runs, tmp_path):
         build_report("dambreak", [dict(runs[0], status="failed")], out, lab_spec=SPEC)
     assert (out / "index.html").read_text() == before
     assert "No convergence plot" in before  # one run: said so, not left out silently
+
+
+def test_provenance_missing_from_the_run_is_read_from_the_file(runs, tmp_path):
+    bare = {k: v for k, v in runs[0].items() if k not in ("device", "code_version", "wall_time")}
+    index = build_report("dambreak", [bare], tmp_path / "r", lab_spec={"comparisons": [FRONT]})
+    rows = list(csv.DictReader(open(index.parent / "summary.csv")))
+    # the synthetic file's attributes (write_synthetic_results)
+    assert rows[0]["device"] == "NVIDIA H100"
+    assert rows[0]["code_version"] == "v0.1.0-synthetic"
+    assert float(rows[0]["wall_time_s"]) == pytest.approx(0.2 / 0.02)
