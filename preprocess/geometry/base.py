@@ -82,7 +82,11 @@ class Geometry:
         b = self.bounds(3)
         if b is None:
             return self._t.copy()
-        return 0.5 * (b[0] + b[1])
+        lo, hi = b
+        # Half-unbounded shapes (a DEM is solid downwards) turn about their finite side.
+        mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi),
+                       np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi, self._t)))
+        return mid
 
     def translate(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0) -> Geometry:
         """A copy moved by ``(dx, dy, dz)`` metres."""
