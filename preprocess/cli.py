@@ -37,11 +37,14 @@ def run(scene_path: str, params: dict, out: str, picture: str | None = None):
     else:
         scene, physics = result, params.get("physics")
     if not isinstance(scene, Scene):
-        raise PreprocessError(f"build() must return a Scene, got {type(scene).__name__}",
-                              scene_path)
+        raise PreprocessError(
+            f"build() must return a Scene, got {type(scene).__name__}", scene_path
+        )
     if not isinstance(physics, dict):
-        raise PreprocessError("no physics: build() returns (scene, physics) or params.json "
-                              "has a 'physics' object", scene_path)
+        raise PreprocessError(
+            "no physics: build() returns (scene, physics) or params.json has a 'physics' object",
+            scene_path,
+        )
     summary = scene.write_case(out, physics)
     if picture:
         scene.quicklook(picture)
@@ -49,8 +52,9 @@ def run(scene_path: str, params: dict, out: str, picture: str | None = None):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m hydrosph.preprocess",
-                                 description="Build case.h5 from a scene file.")
+    ap = argparse.ArgumentParser(
+        prog="python -m hydrosph.preprocess", description="Build case.h5 from a scene file."
+    )
     ap.add_argument("scene", help="scene file defining build(params)")
     ap.add_argument("--params", help="JSON file of parameters passed to build()")
     ap.add_argument("--out", required=True, help="case file to write (e.g. case.h5)")

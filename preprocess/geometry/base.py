@@ -84,8 +84,11 @@ class Geometry:
             return self._t.copy()
         lo, hi = b
         # Half-unbounded shapes (a DEM is solid downwards) turn about their finite side.
-        mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi),
-                       np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi, self._t)))
+        mid = np.where(
+            np.isfinite(lo) & np.isfinite(hi),
+            0.5 * (lo + hi),
+            np.where(np.isfinite(lo), lo, np.where(np.isfinite(hi), hi, self._t)),
+        )
         return mid
 
     def translate(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0) -> Geometry:

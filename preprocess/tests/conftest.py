@@ -37,12 +37,20 @@ def box_mesh(lo, hi):
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     c = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=float)
     v = lo + c * (hi - lo)
-    f = np.array([
-        [0, 2, 1], [1, 2, 3],  # z = lo
-        [4, 5, 6], [5, 7, 6],  # z = hi
-        [0, 1, 4], [1, 5, 4],  # y = lo
-        [2, 6, 3], [3, 6, 7],  # y = hi
-        [0, 4, 2], [2, 4, 6],  # x = lo
-        [1, 3, 5], [3, 7, 5],  # x = hi
-    ])
+    f = np.array(
+        [
+            [0, 2, 1],
+            [1, 2, 3],  # z = lo
+            [4, 5, 6],
+            [5, 7, 6],  # z = hi
+            [0, 1, 4],
+            [1, 5, 4],  # y = lo
+            [2, 6, 3],
+            [3, 6, 7],  # y = hi
+            [0, 4, 2],
+            [2, 4, 6],  # x = lo
+            [1, 3, 5],
+            [3, 7, 5],  # x = hi
+        ]
+    )
     return v, f

@@ -12,7 +12,6 @@ or <= instead of <) shows as 0.5 and fails.
 
 import numpy as np
 import pytest
-
 from hydrosph.preprocess import Box, Cylinder, Plane, Polygon, Prism, Scene, Sphere
 
 DP = 0.02

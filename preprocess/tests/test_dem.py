@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from hydrosph.preprocess import DEM, Box, PreprocessError, Scene
 
 DP = 0.05

@@ -2,9 +2,8 @@
 
 import numpy as np
 import pytest
-from scipy.spatial import cKDTree
-
 from hydrosph.preprocess import Box, PointCloud, PreprocessError, Scene
+from scipy.spatial import cKDTree
 
 DP = 0.02
 
@@ -28,8 +27,7 @@ def test_flood_unfill_leaves_no_fluid_inside_and_none_missing_outside(dim):
         nrm = np.column_stack([np.cos(a), np.zeros_like(a), np.sin(a)])
         pts = c + R * nrm
     hull = PointCloud(points=pts, normals=nrm, name="ship")
-    tank = Box((-0.5, -0.5, -0.5), (0.5, 0.5, 0.5)) if dim == 3 else Box((-0.5, -0.5),
-                                                                           (0.5, 0.5))
+    tank = Box((-0.5, -0.5, -0.5), (0.5, 0.5, 0.5)) if dim == 3 else Box((-0.5, -0.5), (0.5, 0.5))
     s = Scene(dim, DP, ((-0.6, -0.6, -0.6), (0.6, 0.6, 0.6)))
     s.fill(tank)
     s.unfill(hull)
@@ -45,8 +43,9 @@ def test_flood_unfill_leaves_no_fluid_inside_and_none_missing_outside(dim):
     d, _ = cKDTree(pts).query(sites)
     expected = sites[(np.linalg.norm(sites - c, axis=1) > R) & (d > DP)]
     assert len(fluid) == len(expected)
-    assert np.array_equal(np.unique(np.round(fluid / DP, 6), axis=0),
-                          np.unique(np.round(expected / DP, 6), axis=0))
+    assert np.array_equal(
+        np.unique(np.round(fluid / DP, 6), axis=0), np.unique(np.round(expected / DP, 6), axis=0)
+    )
 
 
 def test_hull_with_a_gap_is_reported_as_a_leak():

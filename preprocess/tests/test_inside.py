@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from hydrosph.preprocess import Mesh, PreprocessError, Scene, inside_mesh
 from hydrosph.preprocess.inside import merge_vertices
 
@@ -24,8 +23,7 @@ def test_icosphere_against_the_sphere():
     p = rng.uniform(-1.3, 1.3, size=(300_000, 3))
     r = np.linalg.norm(p, axis=1)
     n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    plane = np.abs(np.einsum("ij,ij->i", n / np.linalg.norm(n, axis=1, keepdims=True),
-                             v[f[:, 0]]))
+    plane = np.abs(np.einsum("ij,ij->i", n / np.linalg.norm(n, axis=1, keepdims=True), v[f[:, 0]]))
     ok = (r < plane.min() - 1e-9) | (r > np.linalg.norm(v, axis=1).max() + 1e-9)
     got = m.contains(p, 3, 0.01)
     assert np.array_equal(got[ok], (r < 1.0)[ok])
@@ -33,8 +31,9 @@ def test_icosphere_against_the_sphere():
 
 def _octahedron(r):
     v = np.array([[r, 0, 0], [-r, 0, 0], [0, r, 0], [0, -r, 0], [0, 0, r], [0, 0, -r]], float)
-    f = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
-                  [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+    f = np.array(
+        [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]]
+    )
     return v, f
 
 
@@ -80,8 +79,11 @@ def _tilted_block(dp, n):
         return 1.0 + 0.25 * x - 0.125 * y
 
     idx = np.arange(k * k).reshape(k, k)
-    quads = [(idx[i, j], idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1])
-             for i in range(k - 1) for j in range(k - 1)]
+    quads = [
+        (idx[i, j], idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1])
+        for i in range(k - 1)
+        for j in range(k - 1)
+    ]
     tris_top, tris_bot = [], []
     for q, (a, b, c, d) in enumerate(quads):
         # Alternate the diagonal: both fans of 4 and of 8 triangles occur at vertices.
@@ -93,8 +95,12 @@ def _tilted_block(dp, n):
     v = np.vstack([pts_top, pts_bot])
     f = [*tris_top, *[(a + k * k, b + k * k, c + k * k) for a, b, c in tris_bot]]
     # Side walls between the top and bottom outlines.
-    ring = [idx[i, 0] for i in range(k)] + [idx[k - 1, j] for j in range(1, k)] + \
-        [idx[i, k - 1] for i in range(k - 2, -1, -1)] + [idx[0, j] for j in range(k - 2, 0, -1)]
+    ring = (
+        [idx[i, 0] for i in range(k)]
+        + [idx[k - 1, j] for j in range(1, k)]
+        + [idx[i, k - 1] for i in range(k - 2, -1, -1)]
+        + [idx[0, j] for j in range(k - 2, 0, -1)]
+    )
     for s in range(len(ring)):
         a, b = ring[s], ring[(s + 1) % len(ring)]
         f += [(a, b + k * k, b), (a, a + k * k, b + k * k)]
@@ -113,8 +119,9 @@ def test_real_file_with_exact_vertex_hits(tmp_path, fmt):
     path = tmp_path / f"block.{fmt}"
     if fmt == "stl":
         tri = v[f].reshape(-1, 3)
-        meshio.write(path, meshio.Mesh(tri, [("triangle", np.arange(len(tri)).reshape(-1, 3))]),
-                     binary=True)
+        meshio.write(
+            path, meshio.Mesh(tri, [("triangle", np.arange(len(tri)).reshape(-1, 3))]), binary=True
+        )
     else:
         meshio.write(path, meshio.Mesh(v, [("triangle", f)]))
     m = Mesh(path)

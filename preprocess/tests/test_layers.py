@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from hydrosph.preprocess import Box, PointCloud, Scene, Sphere
 
 DP = 0.02
@@ -34,8 +33,9 @@ def test_box_outward_layers_are_exact_shells(dim):
     face = np.count_nonzero(excess > 0, axis=1) == 1
     ax = np.argmax(excess[face], axis=1)
     expect = np.zeros((face.sum(), len(axes)))
-    expect[np.arange(face.sum()), ax] = -np.sign((p.position - c)[face][:, axes][np.arange(
-        face.sum()), ax])
+    expect[np.arange(face.sum()), ax] = -np.sign(
+        (p.position - c)[face][:, axes][np.arange(face.sum()), ax]
+    )
     assert np.allclose(p.normal[face][:, axes], expect, atol=1e-6)
     assert np.allclose(np.linalg.norm(p.normal, axis=1), 1.0, atol=1e-6)
 
