@@ -4,10 +4,13 @@ with hydrosph.preprocess, run by the real solver, its surge front against the ex
 Runs only where both exist: the solver binary (``$HYDROSPH_SOLVER`` or
 build/cpu/hydrosph-solve) and the scene API of hydrosph.preprocess (``Scene.write_case``).
 
-Tolerance: RMSE of Z = z/L over the experiment's points up to T = 3 below 0.25, and no
-point more than 0.5 off. A 2D DBC dam break at L/dp = 20 leads the experiment slightly
-(no bed friction, the gate removed instantly; Koshizuka & Oka's own MPS curve leads too),
-by about 0.1-0.2 in Z; a front 0.25 RMSE off would be a solver or post-processing bug.
+Tolerance: over the experiment's points up to T = 3, RMSE of Z = z/L below 0.35 and no
+point more than 0.7 off, with the simulated front ahead on average (bias > 0). Numerical
+fronts lead this experiment: the gate is lifted in a finite time and the bed has friction,
+neither of which the model has (Colagrossi & Landrini 2003, J. Comput. Phys. 191, 448, on
+the same data; Koshizuka & Oka's own MPS front leads too). 0.35 is about 12 % of the front
+travel compared (Z from 1 to about 3); a wrong time scale, origin or splash filter moves the
+front by more than that.
 """
 
 import os
@@ -71,5 +74,6 @@ def test_dambreak_front_against_koshizuka_oka(tmp_path):
     }]}  # fmt: skip
     m = compute_run_metrics(tmp_path / "results.h5", spec)["comparisons"]["front"]
     assert m["n_samples"] >= 8
-    assert m["rmse"] < 0.25, m
-    assert m["max_abs_error"] < 0.5, m
+    assert m["rmse"] < 0.35, m
+    assert m["max_abs_error"] < 0.7, m
+    assert m["bias"] > 0.0, m

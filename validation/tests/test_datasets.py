@@ -123,3 +123,19 @@ def test_data_root_from_environment(tmp_path, monkeypatch):
         LabDataError, match=r"'digitized_dambreak' not found.*HYDROSPH_SHARED_DATA="
     ):
         load_koshizuka_oka1996("pysph")
+
+
+def test_package_copies_match_shared_data(monkeypatch):
+    from hydrosph.validation import datasets
+
+    pkg = datasets._PACKAGE_DATA
+    shared = [r for r in datasets.data_roots() if r != pkg]
+    if not shared:
+        pytest.skip("no shared/data folder to compare the copies with")
+    for d in ("koshizuka_oka1996", "digitized_dambreak", "usace_solitary_runup"):
+        for f in (pkg / d).iterdir():
+            assert f.read_bytes() == (shared[0] / d / f.name).read_bytes(), f
+    # with only the package copies, the loaders still work
+    monkeypatch.setattr(datasets, "data_roots", lambda: [pkg])
+    assert str(pkg) in load_usace_runup("C").attrs["source_files"]
+    assert load_koshizuka_oka1996().sizes["time"] == 9
