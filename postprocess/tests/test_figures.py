@@ -26,3 +26,14 @@ def test_all_figures(tmp_path):
         img = imread(tmp_path / f"{name}.png")
         assert img.shape[1] == round(width * figures.DPI)
     assert not list(tmp_path.glob("*.part*"))
+
+
+def test_velocity_panels_share_one_colour_and_arrow_scale():
+    sim = {"x": np.r_[0.0, 1.0], "y": np.r_[0.0, 0.0], "u": np.r_[0.1, 0.2], "v": np.r_[0.0, 0.0]}
+    lab = {"x": np.r_[0.0, 1.0], "y": np.r_[0.0, 0.0], "u": np.r_[0.5, 1.0], "v": np.r_[0.0, 0.0]}
+    fig = figures.velocity_field_figure(sim, lab)
+    q = [c for ax in fig.axes[:2] for c in ax.collections]
+    assert len(q) == 2
+    assert q[0].norm.vmin == q[1].norm.vmin == 0.0
+    assert q[0].norm.vmax == q[1].norm.vmax == 1.0  # the faster (lab) field sets both
+    assert q[0].scale == q[1].scale

@@ -134,3 +134,14 @@ def test_provenance_missing_from_the_run_is_read_from_the_file(runs, tmp_path):
     assert rows[0]["device"] == "NVIDIA H100"
     assert rows[0]["code_version"] == "v0.1.0-synthetic"
     assert float(rows[0]["wall_time_s"]) == pytest.approx(0.2 / 0.02)
+
+
+def test_results_from_another_schema_version_are_named(runs, tmp_path):
+    from hydrosph.postprocess.testing import write_synthetic_results
+
+    (tmp_path / "old").mkdir()
+    old = write_synthetic_results(tmp_path / "old" / "results.h5", schema_version=0)
+    run = dict(runs[0], run_id="old-run", results=str(old))
+    with pytest.raises(ReportError, match=r"run old-run .*schema_version is 0"):
+        build_report("dambreak", [run], tmp_path / "r", lab_spec={"comparisons": [FRONT]})
+    assert not (tmp_path / "r").exists()
