@@ -85,6 +85,84 @@ class Lattice:
                 pts = pts[keep]
             yield pts
 
+    def _positions(self, I, J, K):
+        dp, o = self.dp, self.origin
+        shift = 0.5 * (K % 2) if self.staggered else 0.0
+        pts = np.empty((I.size, 3))
+        pts[:, 0] = o[0] + (I + 0.5 + shift) * dp
+        pts[:, 1] = 0.0 if J is None else o[1] + (J + 0.5 + shift) * dp
+        pts[:, 2] = o[2] + (K + 0.5) * dp
+        return pts
+
+    def select(self, lo, hi, value, a: float, b: float, keep, block: int = 8,
+               chunk: int = 2_000_000) -> Iterator[np.ndarray]:
+        """Sites in ``[lo, hi]`` with ``keep(value(sites))``, where ``keep`` selects values
+        in the interval ``[a, b]`` (ends as ``keep`` decides) and ``value`` is 1-Lipschitz
+        (an exact distance field). Blocks of ``block`` sites a side are first judged by
+        the value at their centre: a block whose whole range of values
+        ``value(centre) +- radius`` lies inside ``(a, b)`` is taken without evaluating its
+        sites, one entirely outside ``[a, b]`` is skipped. Deep interiors of big fills and
+        the far side of thin layers then cost one evaluation per block."""
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        axes = (0, 2) if self.dim == 2 else (0, 1, 2)
+        rng = {ax: self._range(lo[ax], hi[ax], self.origin[ax]) for ax in axes}
+        if any(r[1] < r[0] for r in rng.values()):
+            return
+        starts = [np.arange(rng[ax][0], rng[ax][1] + 1, block) for ax in axes]
+        grids = np.meshgrid(*starts, indexing="ij")
+        bs = np.stack([g.ravel() for g in grids], axis=1)  # block start indices
+        centre = np.zeros((len(bs), 3))
+        for k, ax in enumerate(axes):
+            centre[:, ax] = self.origin[ax] + (bs[:, k] + 0.5 * block) * self.dp
+        # Half-diagonal of a block (plus the staggered shift), with a little slack.
+        radius = (0.5 * block * np.sqrt(len(axes)) + (0.5 if self.staggered else 0.0)) \
+            * self.dp * 1.01
+        vc = value(centre)
+        full = (vc - radius > a) & (vc + radius < b)
+        part = ~full & (vc + radius >= a) & (vc - radius <= b)
+        offs = np.stack([g.ravel() for g in np.meshgrid(*([np.arange(block)] * len(axes)),
+                                                        indexing="ij")], axis=1)
+        lo_i = np.array([rng[ax][0] for ax in axes])
+        hi_i = np.array([rng[ax][1] for ax in axes])
+        per = max(1, chunk // len(offs))
+        for sel, evaluate in ((np.nonzero(full)[0], False), (np.nonzero(part)[0], True)):
+            for s0 in range(0, len(sel), per):
+                idx = (bs[sel[s0 : s0 + per], None, :] + offs[None, :, :]).reshape(-1, len(axes))
+                idx = idx[np.all((idx >= lo_i) & (idx <= hi_i), axis=1)]
+                if self.dim == 2:
+                    pts = self._positions(idx[:, 0], None, idx[:, 1])
+                else:
+                    pts = self._positions(idx[:, 0], idx[:, 1], idx[:, 2])
+                if self.staggered:
+                    axl = list(axes)
+                    inbox = np.all((pts[:, axl] >= lo[axl] - 1e-9 * self.dp)
+                                   & (pts[:, axl] <= hi[axl] + 1e-9 * self.dp), axis=1)
+                    pts = pts[inbox]
+                if evaluate and len(pts):
+                    pts = pts[keep(value(pts))]
+                if len(pts):
+                    yield pts
+
+    def domain_index(self, lo, hi):
+        """A function mapping cubic-lattice points in ``[lo, hi]`` to dense int64 indices,
+        and the number of indices: for occupancy tables over the domain."""
+        axes = (0, 2) if self.dim == 2 else (0, 1, 2)
+        r = [self._range(lo[ax], hi[ax], self.origin[ax]) for ax in axes]
+        i0 = np.array([x[0] for x in r])
+        n = np.array([x[1] - x[0] + 1 for x in r])
+
+        def index(points):
+            ijk = np.rint((points[:, list(axes)] - self.origin[list(axes)]) / self.dp - 0.5) \
+                .astype(np.int64) - i0
+            ijk = np.clip(ijk, 0, n - 1)
+            out = ijk[:, 0]
+            for k in range(1, len(axes)):
+                out = out * n[k] + ijk[:, k]
+            return out
+
+        return index, int(np.prod(n))
+
     @staticmethod
     def _plus1(r):
         return r[0], r[1] + 1

@@ -51,15 +51,30 @@ def lattice_layers(
         # Unbounded (a plane): only what lies in the domain exists.
         lo, hi = np.maximum(lo, domain[0]), np.minimum(hi, domain[1])
     out_p = []
+    tol = 1e-9 * dp  # keeps sites exactly n dp away (shapes aligned with the lattice)
+    if geom._exact_sdf:
+        if direction == "outward":
+            a, b = 0.0, thick + tol
+
+            def keep(d):
+                return (d > 0) & (d <= b)
+        else:
+            a, b = -thick - tol, 0.0
+
+            def keep(d):
+                return (d < 0) & (d >= a)
+
+        def value(p):
+            return geom.layer_distance(p, dim, dp)
+
+        out_p = list(lattice.select(lo, hi, value, a, b, keep, chunk=chunk))
     near = getattr(geom, "near_surface", None)
-    for pts in lattice.sites(lo, hi, chunk):
+    for pts in [] if geom._exact_sdf else lattice.sites(lo, hi, chunk):
         if near is not None:
             pts = pts[near(pts, dp, thick)]
             if len(pts) == 0:
                 continue
         d = geom.layer_distance(pts, dim, dp)
-        # A relative tolerance keeps sites exactly n dp away (aligned shapes) inside.
-        tol = 1e-9 * dp
         if direction == "outward":
             keep = (d > 0) & (d <= thick + tol)
         else:

@@ -308,8 +308,13 @@ class Scene:
             # Unbounded shapes (planes, DEMs) fill only what lies in the domain.
             lo, hi = np.maximum(lo, self.domain[0]), np.minimum(hi, self.domain[1])
         chunks = []
-        for pts in lat.sites(lo, hi):
-            chunks.append(pts[op.geom.contains(pts, self.dimension, self.dp)])
+        g, dim, dp = op.geom, self.dimension, self.dp
+        if g._exact_sdf:
+            chunks = list(lat.select(lo, hi, lambda p: g.signed_distance(p, dim, dp), -np.inf,
+                                     0.0, lambda d: d < 0))
+        else:
+            for pts in lat.sites(lo, hi):
+                chunks.append(pts[g.contains(pts, dim, dp)])
         return np.concatenate(chunks) if chunks else np.zeros((0, 3))
 
     def _near(self, a: _Batch | np.ndarray, a_lat: bool, b_list: list[_Batch], radius: float):
@@ -318,11 +323,15 @@ class Scene:
         Cubic-lattice points against cubic-lattice points: the same site or >= dp apart,
         so an exact key match decides. Everything else: a k-d tree over the nearby part."""
         mask = np.zeros(len(a), dtype=bool)
-        lat = self._lattice()
         b_lat = [b.pos for b in b_list if b.on_lattice and len(b.pos)]
         b_off = [b.pos for b in b_list if not b.on_lattice and len(b.pos)]
-        if a_lat and b_lat:
-            mask |= np.isin(lat.keys(a), lat.keys(np.concatenate(b_lat)))
+        if a_lat and b_lat and len(a):
+            # An occupancy table over the domain's lattice: O(n), no sort.
+            index, size = self._lattice().domain_index(*self.domain)
+            occupied = np.zeros(size, dtype=bool)
+            for b in b_lat:
+                occupied[index(b)] = True
+            mask |= occupied[index(a)]
         others = b_off + ([] if a_lat else b_lat)
         if others and len(a):
             b = np.concatenate(others)

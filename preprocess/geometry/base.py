@@ -38,6 +38,12 @@ def rotation_matrix(angle_deg: float, axis) -> np.ndarray:
     return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * (kx @ kx)
 
 
+def apply_linear(M: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``points @ M.T`` for (N, 3) points. einsum rather than matmul: a 3 x 3 product
+    through a threaded BLAS is several times slower on busy machines."""
+    return np.einsum("ij,nj->ni", M, points)
+
+
 class Geometry:
     """Base class. Subclasses implement the ``_local_*`` hooks or override the world queries.
 
@@ -56,6 +62,9 @@ class Geometry:
     #: Whether anisotropic (per-axis) scaling is allowed. Distances of analytic shapes are
     #: only exact under a similarity (rotation + uniform scale + translation).
     _anisotropic_ok = False
+    #: Whether ``signed_distance`` and ``layer_distance`` are exact distance fields
+    #: (1-Lipschitz), which lets the lattice skip whole blocks (``Lattice.select``).
+    _exact_sdf = False
 
     def __init__(self, name: str | None = None):
         if name is not None and (not isinstance(name, str) or not name):
@@ -131,7 +140,10 @@ class Geometry:
         Ainv = self._cache.get("Ainv")
         if Ainv is None:
             Ainv = self._cache["Ainv"] = np.linalg.inv(self._A)
-        return (points - self._t) @ Ainv.T
+        d = points - self._t if np.any(self._t) else points
+        if np.array_equal(Ainv, np.eye(3)):
+            return d
+        return apply_linear(Ainv, d)
 
     def _check_2d_placement(self) -> None:
         """A 2D scene is the y = 0 section: only turns about y keep a shape in that plane."""

@@ -63,6 +63,8 @@ class Polygon(Geometry):
     """A closed polygon in the x-z plane of a 2D scene; ``vertices`` are ``(x, z)`` pairs
     in order (either orientation)."""
 
+    _exact_sdf = True
+
     def __init__(self, vertices, name: str | None = None):
         super().__init__(name)
         self.vertices = _vertices(vertices, self.name)
@@ -89,6 +91,8 @@ class Prism(Geometry):
     The polygon's ``(u, v)`` coordinates are (x, y) for axis 'z', (x, z) for axis 'y' and
     (y, z) for axis 'x'. In a 2D scene a prism along 'y' is its polygon.
     """
+
+    _exact_sdf = True
 
     def __init__(self, vertices, axis: str = "z", extent=(0.0, 1.0), name: str | None = None):
         super().__init__(name)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import PreprocessError
-from .base import Geometry, _as_vec3
+from .base import Geometry, _as_vec3, apply_linear
 
 
 def _positive(value, what: str, owner: str) -> float:
@@ -27,6 +27,8 @@ class Box(Geometry):
     box keep sharp edges and corners (they are cut by the Chebyshev distance), as a tank
     wall built from bricks would.
     """
+
+    _exact_sdf = True
 
     def __init__(self, lo, hi, name: str | None = None):
         super().__init__(name)
@@ -70,6 +72,26 @@ class Box(Geometry):
             self._check_2d_placement()
         return self._scale * self._excess(self._to_local(points), dim).max(axis=1)
 
+    def normals(self, points, dim, dp):
+        """The gradient of the exact distance, in closed form (outside: from the nearest
+        point of the box; inside: the nearest face's normal)."""
+        if dim == 2:
+            self._check_2d_placement()
+        q = self._to_local(points)
+        c = 0.5 * (self.lo + self.hi)
+        d = np.abs(q - c) - 0.5 * (self.hi - self.lo)
+        if dim == 2:
+            d[:, 1] = -np.inf
+        sgn = np.where(q >= c, 1.0, -1.0)
+        v = np.maximum(d, 0.0) * sgn
+        inside = d.max(axis=1) <= 0
+        ax = np.argmax(d[inside], axis=1)
+        vi = np.zeros((inside.sum(), 3))
+        vi[np.arange(len(ax)), ax] = sgn[inside][np.arange(len(ax)), ax]
+        v[inside] = vi
+        n = apply_linear(self._A / self._scale, v)
+        return n / np.linalg.norm(n, axis=1, keepdims=True)
+
     def volume(self, dim):
         e = (self.hi - self.lo) * self._scale
         return float(e[0] * e[2]) if dim == 2 else float(np.prod(e))
@@ -81,6 +103,8 @@ class Box(Geometry):
 
 class Sphere(Geometry):
     """Sphere (a circle in 2D) of ``radius`` about ``center``."""
+
+    _exact_sdf = True
 
     def __init__(self, center, radius: float, name: str | None = None):
         super().__init__(name)
@@ -97,6 +121,13 @@ class Sphere(Geometry):
         if dim == 2:
             d = d[:, [0, 2]]
         return np.linalg.norm(d, axis=1) - self.radius
+
+    def normals(self, points, dim, dp):
+        v = np.asarray(points, dtype=float) - self.world_center
+        if dim == 2:
+            v[:, 1] = 0.0
+        n = np.linalg.norm(v, axis=1, keepdims=True)
+        return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
 
     def volume(self, dim):
         r = self.radius * self._scale
@@ -117,6 +148,8 @@ class Sphere(Geometry):
 class Cylinder(Geometry):
     """Closed (capped) cylinder of ``radius`` and ``length`` centred on ``center`` with its
     axis along ``axis``. In 2D the axis must be y and the cylinder is a circle."""
+
+    _exact_sdf = True
 
     def __init__(
         self, center, radius: float, length: float, axis=(0.0, 0.0, 1.0), name: str | None = None
@@ -184,6 +217,8 @@ class Plane(Geometry):
     """Half-space bounded by the plane through ``point`` with unit ``normal``; the inside
     is the side the normal points away from (a floor has normal (0, 0, 1) and is solid
     below). Unbounded: the scene cuts it to the domain."""
+
+    _exact_sdf = True
 
     def __init__(self, point, normal, name: str | None = None):
         super().__init__(name)
