@@ -107,3 +107,21 @@ def test_memory_stays_at_about_one_frame(tmp_path):
     assert front.size == 21
     assert size > 15 * frame_bytes
     assert peak < 4 * frame_bytes, (peak, frame_bytes, size)
+
+
+@pytest.mark.slow
+def test_one_gigabyte_file_is_read_frame_by_frame(tmp_path):
+    # 51 frames of ~390k particles: about 1 GB on disk
+    p = write_synthetic_results(
+        tmp_path / "huge.h5", particles_scale=30, output_interval=0.02, xdmf=False
+    )
+    assert p.stat().st_size > 0.9e9
+    tracemalloc.start()
+    with open_results(p) as res:
+        res.probes()
+        front = front_position(res)
+        frame_bytes = sum(a.nbytes for a in res.frame(0).values() if hasattr(a, "nbytes"))
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    np.testing.assert_allclose(front.values, front_analytic(front["time"].values), atol=1e-9)
+    assert peak < 4 * frame_bytes < 0.1 * p.stat().st_size, (peak, frame_bytes)
