@@ -52,22 +52,39 @@ def timeseries_figure(
     dim: str = "time",
     path: str | os.PathLike | None = None,
 ) -> Figure:
-    """Simulated series (one line per run) against the lab, with the lab's band shaded."""
+    """Simulated series (one line per run) against the lab, with the lab's band shaded.
+
+    With a lab series the x range is the overlap of the lab's record and the runs (what
+    the metrics compare); outside it nothing is drawn."""
     fig, (ax,) = _new()
-    if band is not None:
-        lo, hi = band
-        ax.fill_between(lo[dim].values, lo.values, hi.values, color="0.8", label=band_label)
-    if lab is not None:
-        ax.plot(lab[dim].values, lab.values, color="k", lw=1.2, label=lab_label)
-    for label, da in sim.items():
-        ax.plot(da[dim].values, da.values, lw=1.0, label=label)
+    span = None
     if lab is not None and sim:  # metrics are over the overlap: show that span
         t_sim = np.concatenate([da[dim].values for da in sim.values()])
         t0 = max(lab[dim].values.min(), t_sim.min())
         t1 = min(lab[dim].values.max(), t_sim.max())
         if t1 > t0:
             pad = 0.03 * (t1 - t0)
-            ax.set_xlim(t0 - pad, t1 + pad)
+            span = (t0 - pad, t1 + pad)
+
+    def shown(da: xr.DataArray) -> xr.DataArray:
+        if span is None:
+            return da
+        t = da[dim]
+        return da.where((t >= span[0]) & (t <= span[1]), drop=True)
+
+    if band is not None:
+        lo, hi = shown(band[0]), shown(band[1])
+        ax.fill_between(lo[dim].values, lo.values, hi.values, color="0.8", label=band_label)
+    if lab is not None:
+        lab_ = shown(lab)
+        # a few digitized points are shown as points, a sampled record as a line
+        style = {"ls": "none", "marker": "o", "ms": 4} if lab_.size < 100 else {"lw": 1.2}
+        ax.plot(lab_[dim].values, lab_.values, color="k", label=lab_label, **style)
+    for label, da in sim.items():
+        da_ = shown(da)
+        ax.plot(da_[dim].values, da_.values, lw=1.0, label=label)
+    if span is not None:
+        ax.set_xlim(*span)
     ref = lab if lab is not None else next(iter(sim.values()), None)
     if ref is not None:
         ax.set_ylabel(_label(ref, "value"))
