@@ -245,6 +245,10 @@ def compute_run_metrics(results_path: str | os.PathLike, lab_spec: dict) -> dict
     comps = check_lab_spec(lab_spec)
     source = open_source(results_path)
     try:
+        status = source.attrs.get("status", source.attrs.get("hydrosph_status", "complete"))
+        if status != "complete":
+            # a partial run (results.h5.failed, or a solver still writing) is not measured
+            raise LabSpecError(f"{results_path}: run status is {status!r}, not 'complete'")
         prov = dict(source.attrs)
         if not isinstance(source, Results):
             prov = {

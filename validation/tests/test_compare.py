@@ -79,3 +79,14 @@ def test_spec_typos_are_rejected(runs):
     bad = dict(FRONT, sim={"quantity": "front", "column_width": L, "orign": 0.0})
     with pytest.raises(LabSpecError, match=r"unknown keys \['sim.orign'\]"):
         compute_run_metrics(runs[0]["results"], {"comparisons": [bad]})
+
+
+def test_partial_run_is_not_measured(tmp_path):
+    import h5py
+    from hydrosph.postprocess.testing import write_synthetic_results
+
+    p = write_synthetic_results(tmp_path / "results.h5.failed", xdmf=False)
+    with h5py.File(p, "a") as f:
+        f.attrs["status"] = "failed: density out of bounds"
+    with pytest.raises(LabSpecError, match="status is 'failed: density out of bounds'"):
+        compute_run_metrics(p, {"comparisons": [FRONT]})
