@@ -21,14 +21,24 @@ import tempfile
 import time
 
 import numpy as np
-
 from hydrosph.preprocess import Box, Mesh, Scene, inside_mesh
 
 PHYSICS = dict(
-    kernel="wendland_c2", rho0=1000.0, c0_factor=20.0, c0_depth=0.55, gravity=(0, 0, -9.81),
-    viscosity="artificial", alpha=0.05, density_diffusion="molteni_colagrossi2009",
-    delta=0.1, boundary="dbc", integrator="predictor_corrector", t_end=6.0,
-    output_interval=0.05, probe_interval=0.001, hfac=1.3,
+    kernel="wendland_c2",
+    rho0=1000.0,
+    c0_factor=20.0,
+    c0_depth=0.55,
+    gravity=(0, 0, -9.81),
+    viscosity="artificial",
+    alpha=0.05,
+    density_diffusion="molteni_colagrossi2009",
+    delta=0.1,
+    boundary="dbc",
+    integrator="predictor_corrector",
+    t_end=6.0,
+    output_interval=0.05,
+    probe_interval=0.001,
+    hfac=1.3,
 )
 
 
@@ -75,8 +85,11 @@ def fishpass(dp: float, layers: int = 3) -> Scene:
     s.fill(Box((0, 0, 0), (length, width, depth), name="water"))
     for k in range(1, 10):
         x = k * 1.019
-        for name, (y0, y1, dx) in {"A": (0.0, 0.150, 0.0), "B": (0.242, 0.785, 0.0),
-                                   "C": (0.150 + 0.03, 0.150 + 0.03 + 0.029, 0.05)}.items():
+        for name, (y0, y1, dx) in {
+            "A": (0.0, 0.150, 0.0),
+            "B": (0.242, 0.785, 0.0),
+            "C": (0.150 + 0.03, 0.150 + 0.03 + 0.029, 0.05),
+        }.items():
             baffle = Box((x + dx, y0, 0.0), (x + dx + t, y1, height), name=f"wall{k}{name}")
             s.boundary(baffle, layers=layers, direction="inward")
             s.unfill(baffle)
@@ -92,11 +105,19 @@ def run_scene(name: str, scene: Scene) -> dict:
         summary = scene.write_case(os.path.join(tmp, "case.h5"), PHYSICS)
         t_write = time.perf_counter() - t1
         size = os.path.getsize(os.path.join(tmp, "case.h5"))
-    res = dict(case=name, dp=scene.dp, particles=summary.total, fluid=summary.fluid,
-               boundary=summary.boundary, build_s=round(t_build, 2),
-               write_s=round(t_write, 2), total_s=round(t_build + t_write, 2),
-               case_bytes=size, peak_rss_gib=round(peak_rss_gib(), 2),
-               estimated_gpu_gib=round(summary.estimated_gpu_bytes / 2**30, 2))
+    res = dict(
+        case=name,
+        dp=scene.dp,
+        particles=summary.total,
+        fluid=summary.fluid,
+        boundary=summary.boundary,
+        build_s=round(t_build, 2),
+        write_s=round(t_write, 2),
+        total_s=round(t_build + t_write, 2),
+        case_bytes=size,
+        peak_rss_gib=round(peak_rss_gib(), 2),
+        estimated_gpu_gib=round(summary.estimated_gpu_bytes / 2**30, 2),
+    )
     return res
 
 
@@ -114,15 +135,22 @@ def bench_inside() -> list[dict]:
     for name, pts in (("lattice", lat), ("random", rnd)):
         t0 = time.perf_counter()
         inside_mesh(mesh.world_vertices, mesh.faces, pts)
-        out.append(dict(case=f"inside-{name}", triangles=len(f), points=len(pts),
-                        seconds=round(time.perf_counter() - t0, 2)))
+        out.append(
+            dict(
+                case=f"inside-{name}",
+                triangles=len(f),
+                points=len(pts),
+                seconds=round(time.perf_counter() - t0, 2),
+            )
+        )
     return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("cases", nargs="*", default=["spheric", "inside"],
-                    choices=["spheric", "fishpass", "inside"])
+    ap.add_argument(
+        "cases", nargs="*", default=["spheric", "inside"], choices=["spheric", "fishpass", "inside"]
+    )
     ap.add_argument("--particles", type=float, default=5e6, help="spheric target count")
     ap.add_argument("--fishpass-particles", type=float, default=50e6)
     ap.add_argument("--json", help="write results to this JSON file")
@@ -130,16 +158,25 @@ def main(argv=None) -> int:
     results = []
     for case in args.cases:
         if case == "spheric":
-            dp = dp_for(args.particles, 1.228 * 1.0 * 0.55,
-                        2 * (3.22 * 1 + 3.22 * 1 + 1 * 1) + 2 * 0.161 * 0.403)
+            dp = dp_for(
+                args.particles,
+                1.228 * 1.0 * 0.55,
+                2 * (3.22 * 1 + 3.22 * 1 + 1 * 1) + 2 * 0.161 * 0.403,
+            )
             results.append(run_scene("spheric2", spheric2(dp)))
         elif case == "fishpass":
             length = 9 * 1.019 + 1.0
-            dp = dp_for(args.fishpass_particles, length * 0.785 * 0.25,
-                        2 * (length * 0.785 + length * 0.6 + 0.785 * 0.6) + 27 * 2 * 0.3 * 0.6)
+            dp = dp_for(
+                args.fishpass_particles,
+                length * 0.785 * 0.25,
+                2 * (length * 0.785 + length * 0.6 + 0.785 * 0.6) + 27 * 2 * 0.3 * 0.6,
+            )
             results.append(run_scene("fishpass", fishpass(dp)))
         else:
-            results.extend(bench_inside())
+            for r in bench_inside():
+                results.append(r)
+                print(json.dumps(r), flush=True)
+            continue
         print(json.dumps(results[-1]), flush=True)
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

@@ -57,39 +57,35 @@ def check_watertight(vertices: np.ndarray, faces: np.ndarray, name: str) -> None
         )
 
 
-def _edge_sign(px, py, ux, uy, vx, vy):
-    """Sign of the perturbed edge function of the directed edge u -> v at p + (eps, eps^2).
-
-    Computed with the endpoints in lexicographic order and the sign flipped for the
-    reversed direction, so that both triangles sharing an edge agree exactly."""
-    swap = (ux > vx) | ((ux == vx) & (uy > vy))
-    ax = np.where(swap, vx, ux)
-    ay = np.where(swap, vy, uy)
-    bx = np.where(swap, ux, vx)
-    by = np.where(swap, uy, vy)
-    dx, dy = bx - ax, by - ay
-    e = dx * (py - ay) - dy * (px - ax)
-    # e(p + (eps, eps^2)) = e - dy*eps + dx*eps^2: the first non-zero term decides.
-    s = np.sign(e)
-    s = np.where(s == 0, np.sign(-dy), s)
-    s = np.where(s == 0, np.sign(dx), s)
-    return np.where(swap, -s, s), e
-
-
-def _directed(e, u, v):
-    swap = (u[:, 0] > v[:, 0]) | ((u[:, 0] == v[:, 0]) & (u[:, 1] > v[:, 1]))
-    return np.where(swap, -e, e)
+def _canonical_edges(tri2: np.ndarray):
+    """Per triangle and directed edge (a->b, b->c, c->a): the edge's endpoints in
+    lexicographic order (ux, uy, dx, dy), whether the direction was flipped, and the sign
+    the perturbation gives where the edge value is exactly zero."""
+    u = tri2
+    v = np.roll(tri2, -1, axis=1)
+    swap = (u[..., 0] > v[..., 0]) | ((u[..., 0] == v[..., 0]) & (u[..., 1] > v[..., 1]))
+    a = np.where(swap[..., None], v, u)
+    b = np.where(swap[..., None], u, v)
+    d = b - a
+    # e(p + (eps, eps^2)) = e - dy*eps + dx*eps^2: where e == 0 the first non-zero term
+    # decides; a zero-length edge (vertical in 3D) gives 0 and never contains a point.
+    tie = np.sign(-d[..., 1])
+    tie = np.where(tie == 0, np.sign(d[..., 0]), tie)
+    flip = np.where(swap, -1.0, 1.0)
+    return a, d, tie, flip
 
 
 def _columns(points: np.ndarray):
-    order = np.lexsort((points[:, 1], points[:, 0]))
+    # Sorting (x, y) pairs as complex numbers is a lexicographic sort, faster than lexsort.
+    xy = np.ascontiguousarray(points[:, :2]).view(np.complex128).ravel()
+    order = np.argsort(xy, kind="stable")
     xs, ys = points[order, 0], points[order, 1]
     new = np.ones(len(order), dtype=bool)
     new[1:] = (xs[1:] != xs[:-1]) | (ys[1:] != ys[:-1])
     col_sorted = np.cumsum(new) - 1
     col = np.empty(len(order), dtype=np.int64)
     col[order] = col_sorted
-    return col, xs[new], ys[new]
+    return col, xs[new], ys[new], order[new]
 
 
 def _expand(counts: np.ndarray):
@@ -110,9 +106,10 @@ def inside_mesh(
     n = len(points)
     if n == 0:
         return np.zeros(0, dtype=bool)
-    tri = vertices[faces]  # (T, 3, 3)
-    col, cx, cy = _columns(points)
+    tri = np.asarray(vertices, dtype=float)[faces]  # (T, 3, 3)
+    col, cx, cy, first = _columns(points)
     ncol = len(cx)
+    ea, ed, etie, eflip = _canonical_edges(tri[:, :, :2])
 
     # Bin columns on a 2D grid about as fine as the columns are dense.
     x0, x1, y0, y1 = cx.min(), cx.max(), cy.min(), cy.max()
@@ -156,45 +153,57 @@ def inside_mesh(
         t = t[c_rows]
         c = col_by_cell[cell_start[cell[c_rows]] + m]
         px, py = cx[c], cy[c]
-        a, b, cc = tri[t, 0], tri[t, 1], tri[t, 2]
-        s_ab, e_ab = _edge_sign(px, py, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
-        s_bc, e_bc = _edge_sign(px, py, b[:, 0], b[:, 1], cc[:, 0], cc[:, 1])
-        s_ca, e_ca = _edge_sign(px, py, cc[:, 0], cc[:, 1], a[:, 0], a[:, 1])
-        inside = (s_ab == s_bc) & (s_bc == s_ca) & (s_ab != 0)
+        sg, ev = [], []
+        for k in range(3):
+            ax, ay = ea[t, k, 0], ea[t, k, 1]
+            e = ed[t, k, 0] * (py - ay) - ed[t, k, 1] * (px - ax)
+            sg.append(np.where(e == 0, etie[t, k], np.sign(e)) * eflip[t, k])
+            ev.append(e * eflip[t, k])  # the directed edge's value
+        inside = (sg[0] == sg[1]) & (sg[1] == sg[2]) & (sg[0] != 0)
         if not np.any(inside):
             continue
-        # Barycentric weights from the canonical edge values, directed consistently.
-        wa = _directed(e_bc, b, cc)[inside]
-        wb = _directed(e_ca, cc, a)[inside]
-        wc = _directed(e_ab, a, b)[inside]
+        t, c = t[inside], c[inside]
+        # Barycentric weights: the value of the edge opposite each vertex.
+        wa, wb, wc = ev[1][inside], ev[2][inside], ev[0][inside]
         wsum = wa + wb + wc
         with np.errstate(divide="ignore", invalid="ignore"):
-            z = (wa * a[inside, 2] + wb * b[inside, 2] + wc * cc[inside, 2]) / wsum
+            z = (wa * tri[t, 0, 2] + wb * tri[t, 1, 2] + wc * tri[t, 2, 2]) / wsum
         # wsum == 0 only if the perturbation alone put the point inside: it then sits on
         # the triangle's boundary, where the nearest vertex height is the plane's height.
-        z = np.where(np.isfinite(z), z, a[inside, 2])
-        hit_col.append(c[inside])
+        z = np.where(np.isfinite(z), z, tri[t, 0, 2])
+        hit_col.append(c)
         hit_z.append(z)
 
     if not hit_col:
         return np.zeros(n, dtype=bool)
     hc = np.concatenate(hit_col)
     hz = np.concatenate(hit_z)
-    # Count, per point, the hits of its column strictly above it: sort hits and points
-    # together by (column, z), hits first at equal z so that a hit level with the point
-    # counts as below it.
-    ev_col = np.concatenate([hc, col])
-    ev_z = np.concatenate([hz, points[:, 2]])
-    ev_tag = np.concatenate([np.zeros(hc.size, np.int8), np.ones(n, np.int8)])
-    order = np.lexsort((ev_tag, ev_z, ev_col))
-    is_hit = (ev_tag[order] == 0).astype(np.int64)
-    cum_hits = np.cumsum(is_hit)
-    per_col = np.bincount(hc, minlength=ncol)
-    before_col = np.cumsum(per_col) - per_col
-    pos = np.nonzero(~is_hit.astype(bool))[0]
-    pidx = order[pos] - hc.size
-    below = cum_hits[pos] - before_col[col[pidx]]
-    above = per_col[col[pidx]] - below
+    per_col_pts = np.bincount(col, minlength=ncol)
     out = np.zeros(n, dtype=bool)
-    out[pidx] = (above % 2) == 1
+    # Columns holding one point (scattered queries): count its hits above it directly.
+    single = per_col_pts[hc] == 1
+    above = np.bincount(
+        hc[single], weights=hz[single] > points[first[hc[single]], 2], minlength=ncol
+    )
+    one = per_col_pts == 1
+    out[first[one]] = (above[one].astype(np.int64) % 2) == 1
+    # Columns of many points (lattices): sort hits and points together by (column, z),
+    # hits first at equal z so that a hit level with a point counts as below it, and
+    # count the hits of the column above each point.
+    many_pts = np.nonzero(per_col_pts[col] > 1)[0]
+    if len(many_pts):
+        hc, hz = hc[~single], hz[~single]
+        pc = col[many_pts]
+        ev_col = np.concatenate([hc, pc])
+        ev_z = np.concatenate([hz, points[many_pts, 2]])
+        ev_tag = np.concatenate([np.zeros(hc.size, np.int8), np.ones(len(pc), np.int8)])
+        order = np.lexsort((ev_tag, ev_z, ev_col))
+        is_hit = ev_tag[order] == 0
+        cum_hits = np.cumsum(is_hit)
+        per_col = np.bincount(hc, minlength=ncol)
+        before_col = np.cumsum(per_col) - per_col
+        pos = np.nonzero(~is_hit)[0]
+        k = order[pos] - hc.size
+        below = cum_hits[pos] - before_col[pc[k]]
+        out[many_pts[k]] = ((per_col[pc[k]] - below) % 2) == 1
     return out

@@ -94,8 +94,9 @@ class Lattice:
         pts[:, 2] = o[2] + (K + 0.5) * dp
         return pts
 
-    def select(self, lo, hi, value, a: float, b: float, keep, block: int = 8,
-               chunk: int = 2_000_000) -> Iterator[np.ndarray]:
+    def select(
+        self, lo, hi, value, a: float, b: float, keep, block: int = 8, chunk: int = 2_000_000
+    ) -> Iterator[np.ndarray]:
         """Sites in ``[lo, hi]`` with ``keep(value(sites))``, where ``keep`` selects values
         in the interval ``[a, b]`` (ends as ``keep`` decides) and ``value`` is 1-Lipschitz
         (an exact distance field). Blocks of ``block`` sites a side are first judged by
@@ -116,13 +117,16 @@ class Lattice:
         for k, ax in enumerate(axes):
             centre[:, ax] = self.origin[ax] + (bs[:, k] + 0.5 * block) * self.dp
         # Half-diagonal of a block (plus the staggered shift), with a little slack.
-        radius = (0.5 * block * np.sqrt(len(axes)) + (0.5 if self.staggered else 0.0)) \
-            * self.dp * 1.01
+        radius = (
+            (0.5 * block * np.sqrt(len(axes)) + (0.5 if self.staggered else 0.0)) * self.dp * 1.01
+        )
         vc = value(centre)
         full = (vc - radius > a) & (vc + radius < b)
         part = ~full & (vc + radius >= a) & (vc - radius <= b)
-        offs = np.stack([g.ravel() for g in np.meshgrid(*([np.arange(block)] * len(axes)),
-                                                        indexing="ij")], axis=1)
+        offs = np.stack(
+            [g.ravel() for g in np.meshgrid(*([np.arange(block)] * len(axes)), indexing="ij")],
+            axis=1,
+        )
         lo_i = np.array([rng[ax][0] for ax in axes])
         hi_i = np.array([rng[ax][1] for ax in axes])
         per = max(1, chunk // len(offs))
@@ -136,8 +140,11 @@ class Lattice:
                     pts = self._positions(idx[:, 0], idx[:, 1], idx[:, 2])
                 if self.staggered:
                     axl = list(axes)
-                    inbox = np.all((pts[:, axl] >= lo[axl] - 1e-9 * self.dp)
-                                   & (pts[:, axl] <= hi[axl] + 1e-9 * self.dp), axis=1)
+                    inbox = np.all(
+                        (pts[:, axl] >= lo[axl] - 1e-9 * self.dp)
+                        & (pts[:, axl] <= hi[axl] + 1e-9 * self.dp),
+                        axis=1,
+                    )
                     pts = pts[inbox]
                 if evaluate and len(pts):
                     pts = pts[keep(value(pts))]
@@ -153,8 +160,12 @@ class Lattice:
         n = np.array([x[1] - x[0] + 1 for x in r])
 
         def index(points):
-            ijk = np.rint((points[:, list(axes)] - self.origin[list(axes)]) / self.dp - 0.5) \
-                .astype(np.int64) - i0
+            ijk = (
+                np.rint((points[:, list(axes)] - self.origin[list(axes)]) / self.dp - 0.5).astype(
+                    np.int64
+                )
+                - i0
+            )
             ijk = np.clip(ijk, 0, n - 1)
             out = ijk[:, 0]
             for k in range(1, len(axes)):

@@ -310,8 +310,11 @@ class Scene:
         chunks = []
         g, dim, dp = op.geom, self.dimension, self.dp
         if g._exact_sdf:
-            chunks = list(lat.select(lo, hi, lambda p: g.signed_distance(p, dim, dp), -np.inf,
-                                     0.0, lambda d: d < 0))
+            chunks = list(
+                lat.select(
+                    lo, hi, lambda p: g.signed_distance(p, dim, dp), -np.inf, 0.0, lambda d: d < 0
+                )
+            )
         else:
             for pts in lat.sites(lo, hi):
                 chunks.append(pts[g.contains(pts, dim, dp)])
@@ -417,8 +420,10 @@ class Scene:
             for b in bnd:
                 if only is not None and ops[b.op].geom.name not in only:
                     continue
-                if len(b.pos):
-                    keep = ~op.geom.contains(b.pos, dim, dp)
+                cand = self._in_bounds(op.geom, b.pos, 0.0)
+                if len(cand):
+                    keep = np.ones(len(b.pos), dtype=bool)
+                    keep[cand[op.geom.contains(b.pos[cand], dim, dp)]] = False
                     b.pos, b.nrm = b.pos[keep], b.nrm[keep]
 
         # 3. fluid
@@ -449,12 +454,16 @@ class Scene:
                 continue
             g, dist = op.geom, op.opts["distance"]
             for b in fl:
-                if not len(b.pos):
+                cand = self._in_bounds(g, b.pos, dist)
+                if not len(cand):
                     continue
-                rm = g.contains(b.pos, dim, dp)
+                pts = b.pos[cand]
+                rm = g.contains(pts, dim, dp)
                 if dist > 0:
-                    rm |= self._within(g, b.pos, dist)
-                b.pos = b.pos[~rm]
+                    rm |= self._within(g, pts, dist)
+                keep = np.ones(len(b.pos), dtype=bool)
+                keep[cand[rm]] = False
+                b.pos = b.pos[keep]
 
         # 5. fluid overlapping boundary
         for b in fl:
@@ -503,6 +512,20 @@ class Scene:
         self._built = Particles(pos, normal, velocity, kind, group, source)
         self._summary = self._make_summary(self._built, time.perf_counter() - t0)
         return self._built
+
+    def _in_bounds(self, g, pts, margin):
+        """Indices of the points in the bounding box of ``g`` grown by ``margin``: the only
+        candidates an unfill or punch must test (a cheap cut for small objects in big
+        scenes)."""
+        b = g.bounds(self.dimension) if len(pts) else None
+        if b is None:
+            return np.arange(len(pts))
+        lo, hi = b[0] - margin - 1e-9 * self.dp, b[1] + margin + 1e-9 * self.dp
+        axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
+        m = np.ones(len(pts), dtype=bool)
+        for ax in axes:
+            m &= (pts[:, ax] >= lo[ax]) & (pts[:, ax] <= hi[ax])
+        return np.nonzero(m)[0]
 
     def _within(self, g, pts, dist):
         """Points within ``dist`` of the surface of ``g``."""
