@@ -85,13 +85,14 @@ class Lattice:
                 pts = pts[keep]
             yield pts
 
-    def _positions(self, I, J, K):
+    def _positions(self, i, j, k):
+        """Sites of index arrays i, j (None in 2D) and k."""
         dp, o = self.dp, self.origin
-        shift = 0.5 * (K % 2) if self.staggered else 0.0
-        pts = np.empty((I.size, 3))
-        pts[:, 0] = o[0] + (I + 0.5 + shift) * dp
-        pts[:, 1] = 0.0 if J is None else o[1] + (J + 0.5 + shift) * dp
-        pts[:, 2] = o[2] + (K + 0.5) * dp
+        shift = 0.5 * (k % 2) if self.staggered else 0.0
+        pts = np.empty((i.size, 3))
+        pts[:, 0] = o[0] + (i + 0.5 + shift) * dp
+        pts[:, 1] = 0.0 if j is None else o[1] + (j + 0.5 + shift) * dp
+        pts[:, 2] = o[2] + (k + 0.5) * dp
         return pts
 
     def select(
