@@ -139,3 +139,27 @@ def test_package_copies_match_shared_data(monkeypatch):
     monkeypatch.setattr(datasets, "data_roots", lambda: [pkg])
     assert str(pkg) in load_usace_runup("C").attrs["source_files"]
     assert load_koshizuka_oka1996().sizes["time"] == 9
+
+
+@pytest.mark.parametrize(
+    ("name", "kwargs"),
+    [
+        ("spheric2", {}),
+        ("lobovsky2014_sensor2", {}),
+        ("lobovsky2014_digitized", {"sensor": 4}),
+        ("koshizuka_oka1996", {"source": "pysph"}),
+        ("koshizuka_oka1996", {"source": "dualsphysics"}),
+        ("martin_moyce1952", {"a": "2.25in"}),
+        ("usace_runup", {"case": "A"}),
+    ],
+)
+def test_every_variable_has_units_and_every_set_a_citation(name, kwargs):
+    from hydrosph.validation import load
+
+    ds = load(name, **kwargs)
+    for v in [*ds.data_vars.values(), *(ds[c] for c in ds.coords if ds[c].dtype.kind == "f")]:
+        if v.dtype.kind == "b":
+            continue
+        assert "units" in v.attrs and "long_name" in v.attrs, (name, v.name)
+    assert ds.attrs["citation"] and ds.attrs["provenance"].endswith("PROVENANCE.txt")
+    assert all(np.all(np.diff(ds[d].values) > 0) for d in ("time", "paddle_time") if d in ds.dims)
