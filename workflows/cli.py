@@ -7,8 +7,9 @@
     hydrosph check NAME [--profile ...] [--sweep]                      validate, list runs
     hydrosph stage {preprocess,solve,postprocess,validate} RUN_DIR     (used by Snakemake)
 
-Exit status: 0 all runs ok and the report written; 1 some run failed (the report still
-lists it with its message); 2 the study was refused (nothing ran).
+Exit status of study/sweep: 0 all runs ok and the report written; 1 some run failed (the
+report still lists it with its message) or the workflow stopped; 2 the study was refused
+(nothing ran). ``report`` exits 0 once the report is written.
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ def _dispatch(args) -> int:
 
         html, records = make_report(args.name, args.runs_dir, args.reports_dir)
         _print_summary(records, html)
-        return 0 if all(r["status"] == "ok" for r in records) else 1
+        return 0  # the report was built; failed runs are in it
     from .engine import run_study  # noqa: PLC0415
 
     outcome = run_study(

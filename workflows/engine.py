@@ -32,7 +32,6 @@ from .stages import (
     run_record,
     sha256_file,
     solver_path,
-    write_json,
 )
 from .study import LoadedStudy, RunSpec, StudyError, load_study, repo_root
 
@@ -71,6 +70,8 @@ def package_hash(*folders: Path, extra: tuple[Path, ...] = ()) -> str:
             p
             for p in sorted(folder.rglob("*"))
             if p.is_file()
+            and not any(part.startswith(".") for part in p.relative_to(folder).parts)
+            and p.suffix not in (".pyc", ".pyo", ".swp", ".orig", ".rej")
             and "tests" not in p.relative_to(folder).parts
             and "__pycache__" not in p.parts
             and not p.name.startswith("test_")
@@ -101,7 +102,11 @@ def missing_features(loaded: LoadedStudy, solver: Path | None = None) -> list[st
 
 
 def detect_gpus() -> int:
-    """Number of local NVIDIA GPUs (nvidia-smi -L), respecting CUDA_VISIBLE_DEVICES."""
+    """Number of local NVIDIA GPUs: $HYDROSPH_LOCAL_GPUS, else CUDA_VISIBLE_DEVICES, else
+    the lines of ``nvidia-smi -L``."""
+    forced = os.environ.get("HYDROSPH_LOCAL_GPUS")
+    if forced is not None:
+        return int(forced)
     visible = os.environ.get("CUDA_VISIBLE_DEVICES")
     if visible is not None:
         return len([d for d in visible.split(",") if d.strip() and d.strip() != "-1"])
@@ -183,7 +188,10 @@ def prepare(
         if max_steps is not None:
             params["max_steps"] = max_steps
         write_if_changed(run_dir / "params.json", json.dumps(params, indent=2, sort_keys=True))
-        execution = {"threads": ex.threads or cores, "gpus": gpus if executor == "local" else 0}
+        on_gpu = gpus > 0 and loaded.study.backend != "cpu"
+        # A GPU solve needs one host thread; a CPU solve takes what the study asks, or all.
+        threads = 1 if on_gpu else (ex.threads or cores)
+        execution = {"threads": threads, "gpus": gpus if executor == "local" and on_gpu else 0}
         write_if_changed(run_dir / "execution.json", json.dumps(execution, sort_keys=True))
     top = repo_root()
     pkg = Path(__file__).resolve().parent
@@ -215,7 +223,7 @@ def prepare(
         "report_html": str(report_html),
         "runs_root": str(root.parent),
         "reports_root": str(reports_dir),
-        "threads": ex.threads or cores,
+        "threads": 1 if (gpus > 0 and loaded.study.backend != "cpu") else (ex.threads or cores),
         "gpu_per_solve": 1
         if (executor == "slurm" and loaded.study.backend != "cpu")
         or (executor == "local" and gpus > 0 and loaded.study.backend != "cpu")
@@ -399,15 +407,30 @@ def make_report(
             "cannot be built yet"
         ) from None
     loaded = load_study(name, manifest["profile"], manifest.get("sets", ()))
-    study_info = study_summary(loaded)
+    study = loaded.study
+    spec = study.lab_data.lab_spec()
+    if not spec["comparisons"]:
+        raise StudyError(
+            f"{loaded.directory / 'study.yaml'}: study {name!r} defines no "
+            "lab_data.comparisons; hydrosph.validation.build_report needs at least one "
+            f"(the runs are in {root})"
+        )
     out_dir = reports_dir / name
-    out_dir.mkdir(parents=True, exist_ok=True)
-    result = build_report(study_info, records, out_dir)
-    html = Path(result) if result else out_dir / "index.html"
-    if html.is_dir():
-        html = html / "index.html"
-    write_json(out_dir / "runs.json", {"study": name, "runs": records})
-    return html, records
+    description = "\n\n".join(
+        x for x in (study.description, f"Validates: {study.validates}", study.note) if x
+    )
+    html = build_report(
+        name,
+        records,
+        out_dir,
+        lab_spec=spec,
+        description=description,
+        title=study.title,
+        error_metric=study.report.error_metric,
+        dp_param="dp",
+        velocity_field=study.report.velocity_field,
+    )
+    return Path(html), records
 
 
 def study_summary(loaded: LoadedStudy) -> dict[str, Any]:
@@ -423,6 +446,6 @@ def study_summary(loaded: LoadedStudy) -> dict[str, Any]:
         "parameters": {
             k: {"value": v.default, "units": v.units, "doc": v.doc} for k, v in s.parameters.items()
         },
-        "lab_data": {k: loaded.lab_spec(k, v) for k, v in s.lab_data.items()},
+        "lab_spec": s.lab_data.lab_spec(),
         "stages": list(STAGES),
     }

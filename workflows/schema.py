@@ -192,21 +192,75 @@ class ForceProbe(Strict):
 
 
 class Probes(Strict):
+    from_scene: bool = Field(False, description="scene.py adds probes of its own")
     gauges: dict[str, Gauge] = {}
     points: dict[str, Vec3] = {}
     forces: dict[str, ForceProbe] = {}
 
 
-class LabLink(Strict):
-    """A laboratory data set the validation stage compares the run with."""
+class SimSeries(Strict):
+    """The simulated side of a comparison (hydrosph.validation.compare, ``sim``)."""
 
-    file: str = Field(description="'data:<folder>/<file>' (shared data) or relative to the study")
-    dataset: str = Field(description="name hydrosph.validation knows the file by")
-    provenance: str | None = None
-    compare: dict[str, str] = Field(
-        default_factory=dict, description="simulated probe name -> lab column name"
+    quantity: Literal["level", "depth", "pressure", "velocity", "force", "torque", "front"]
+    probe: str | None = None
+    component: Literal["x", "y", "z", "magnitude"] | None = None
+    bed: Length | None = None
+    scale: float | None = None
+    time_shift: Time_ | None = None
+    origin: Length | None = None
+    column_width: Annotated[Length, Field(gt=0)] | None = None
+    min_neighbours: int | None = Field(None, ge=1)
+    radius: Annotated[Length, Field(gt=0)] | None = None
+    axis: Literal["x", "y", "z"] | None = None
+
+    @model_validator(mode="after")
+    def _needs(self):
+        if self.quantity != "front" and self.probe is None:
+            raise ValueError(f"quantity {self.quantity!r} needs 'probe' (a probe name)")
+        if self.quantity == "front" and self.column_width is None:
+            raise ValueError("quantity 'front' needs column_width (m)")
+        return self
+
+
+class LabSeries(Strict):
+    """The laboratory side (``lab``): a data set hydrosph.validation.datasets loads."""
+
+    dataset: str
+    args: dict[str, Any] = {}
+    variable: str | None = None
+    select: dict[str, str] = {}
+    band: tuple[str, str] | None = None
+
+
+class Comparison(Strict):
+    name: str
+    sim: SimSeries
+    lab: LabSeries
+    window: tuple[Time_, Time_] | None = None
+    peak_mode: Literal["max", "min", "abs"] | None = None
+
+
+class LabData(Strict):
+    """Laboratory links: the files the comparisons rest on, and the comparisons."""
+
+    files: dict[str, str] = Field(
+        default_factory=dict,
+        description="'data:<folder>/<file>' (shared data) or relative to the study folder",
     )
-    note: str | None = None
+    comparisons: list[Comparison] = []
+
+    def lab_spec(self) -> dict[str, Any]:
+        """The ``lab_spec`` of hydrosph.validation (plain data, None left out)."""
+        return {
+            "comparisons": [c.model_dump(mode="json", exclude_none=True) for c in self.comparisons]
+        }
+
+
+class Report(Strict):
+    """Options of the study's report (hydrosph.validation.build_report)."""
+
+    error_metric: str | None = Field(None, description="'<comparison>.<metric>'")
+    velocity_field: dict[str, Any] | None = None
 
 
 class Execution(Strict):
@@ -262,7 +316,8 @@ class Study(Strict):
     physics: Physics
     time: Time
     probes: Probes = Probes()
-    lab_data: dict[str, LabLink] = {}
+    lab_data: LabData = LabData()
+    report: Report = Report()
     execution: Execution = Execution()
     sweep: Sweep | None = None
     note: str | None = Field(None, description="what this profile changes, for the report")

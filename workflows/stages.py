@@ -467,9 +467,13 @@ def stage_postprocess(run_dir: Path, params: dict, say) -> dict:
 def stage_validate(run_dir: Path, params: dict, say) -> dict:
     compute_run_metrics = _need("hydrosph.validation", "compute_run_metrics")
 
-    metrics = compute_run_metrics(run_dir / "results.h5", params.get("lab_data", {}))
+    spec = params.get("lab_spec") or {"comparisons": []}
+    if spec["comparisons"]:
+        metrics = compute_run_metrics(run_dir / "results.h5", spec)
+    else:
+        metrics = {"comparisons": {}, "note": "the study defines no lab comparison"}
     write_json(run_dir / "metrics.json", _jsonable(metrics))
-    say(f"metrics: {', '.join(sorted(metrics))}")
+    say(f"metrics: {', '.join(sorted(metrics.get('comparisons', {})))}")
     return {"metrics": str(run_dir / "metrics.json")}
 
 
@@ -497,23 +501,32 @@ def run_record(run_dir: Path) -> dict[str, Any]:
             break
     solve = markers.get("solve", {})
     metrics_path = run_dir / "metrics.json"
+    config = params["config"]
+    shown = {"dp": config["dp"], "c0": config["c0"]}
+    for key, value in params["overrides"].items():
+        shown[key.split(".")[-1]] = value
+    backend = solve.get("backend", params["backend"])
+    ranks = int(solve.get("ranks", 1) or 1)
     return {
         "run_id": params["run_id"],
         "run_dir": str(run_dir),
-        "params": {**params["parameters"], **params["overrides"]},
-        "config": params["config"],
+        "params": shown,
+        "parameters": params["parameters"],
+        "config": config,
         "derivation": params["derivation"],
         "profile": params["profile"],
         "note": params.get("note"),
+        "max_steps": params.get("max_steps"),
         "metrics": read_json(metrics_path) if status == "ok" and metrics_path.exists() else {},
-        "wall_time": solve.get("wall_time"),
+        "wall_time": solve.get("solver_wall_time", solve.get("solve_wall")),
         "device": solve.get("device"),
-        "backend": solve.get("backend", params["backend"]),
+        "backend": backend,
+        "ranks": ranks,
+        "gpus": ranks if backend == "cuda" else 0,
         "code_version": solve.get("code_version"),
         "status": status,
         "message": message,
         "results": str(run_dir / "results.h5") if status == "ok" else None,
-        "probes": str(run_dir / "probes.nc") if status == "ok" else None,
     }
 
 

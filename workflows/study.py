@@ -93,7 +93,8 @@ class RunSpec:
             "derivation": derivation,
             "backend": self.study.backend,
             "probes": self.study.probes.model_dump(mode="json"),
-            "lab_data": {k: loaded.lab_spec(k, v) for k, v in self.study.lab_data.items()},
+            "lab_spec": self.study.lab_data.lab_spec(),
+            "lab_files": loaded.lab_files(),
             "note": self.study.note,
             "max_steps": self.study.execution.max_steps,
             "inputs": loaded.input_hashes(),
@@ -131,13 +132,8 @@ class LoadedStudy:
             return data_dir() / ref[len("data:") :]
         return self.directory / ref
 
-    def lab_spec(self, key: str, link) -> dict[str, Any]:
-        spec = link.model_dump(mode="json")
-        spec["name"] = key
-        spec["file"] = str(self.resolve_data_path(link.file))
-        if link.provenance:
-            spec["provenance"] = str(self.resolve_data_path(link.provenance))
-        return spec
+    def lab_files(self) -> dict[str, str]:
+        return {k: str(self.resolve_data_path(v)) for k, v in self.study.lab_data.files.items()}
 
     def origin(self, path: tuple) -> Origin | None:
         path = tuple(path)
@@ -512,20 +508,60 @@ def check_files(loaded: LoadedStudy) -> None:
                 f"{loaded.origin(('inputs', i))}: inputs[{i}]: file {rel!r} not found in "
                 f"{loaded.directory}; expected an existing file (mesh, DEM, ...)"
             )
-    for key, link in loaded.study.lab_data.items():
-        for attr in ("file", "provenance"):
-            ref = getattr(link, attr)
-            if ref is None:
-                continue
-            path = loaded.resolve_data_path(ref)
-            if not path.is_file():
-                problems.append(
-                    f"{loaded.origin(('lab_data', key, attr))}: lab_data.{key}.{attr}: "
-                    f"{path} not found; expected an existing file ('data:' is {data_dir()}, "
-                    "set HYDROSPH_DATA to move it)"
-                )
+    for key, ref in loaded.study.lab_data.files.items():
+        path = loaded.resolve_data_path(ref)
+        if not path.is_file():
+            problems.append(
+                f"{loaded.origin(('lab_data', 'files', key))}: lab_data.files.{key}: {path} "
+                f"not found; expected an existing file ('data:' is {data_dir()}, set "
+                "HYDROSPH_DATA to move it)"
+            )
+    problems += check_comparisons(loaded)
     if problems:
         raise StudyError(problems)
+
+
+def check_comparisons(loaded: LoadedStudy) -> list[str]:
+    """Each comparison's probe exists and its lab series loads (file, variable, sensor)."""
+    problems: list[str] = []
+    study = loaded.study
+    comps = study.lab_data.comparisons
+    if not comps:
+        return problems
+    groups = {
+        "level": study.probes.gauges,
+        "depth": study.probes.gauges,
+        "pressure": study.probes.points,
+        "velocity": study.probes.points,
+        "force": study.probes.forces,
+        "torque": study.probes.forces,
+    }
+    try:
+        from hydrosph.validation.compare import lab_series  # noqa: PLC0415
+    except ImportError as exc:  # the validation package is a sibling; say so plainly
+        return [f"hydrosph.validation is not importable ({exc}); lab data cannot be checked"]
+    loaded_sets: dict[str, str | None] = {}
+    for i, comp in enumerate(comps):
+        where = loaded.origin(("lab_data", "comparisons", i))
+        names = groups.get(comp.sim.quantity)
+        if names is not None and comp.sim.probe not in names and not study.probes.from_scene:
+            problems.append(
+                f"{where}: lab_data.comparisons[{i}] ({comp.name}): probe {comp.sim.probe!r} "
+                f"is not among the study's probes {sorted(names)}"
+            )
+        key = json.dumps(comp.lab.model_dump(mode="json"), sort_keys=True)
+        if key not in loaded_sets:
+            try:
+                lab_series(comp.lab.model_dump(mode="json", exclude_none=True))
+                loaded_sets[key] = None
+            except (OSError, KeyError, ValueError) as exc:
+                msg = exc.args[0] if exc.args else str(exc)
+                loaded_sets[key] = str(msg)
+        if loaded_sets[key]:
+            problems.append(
+                f"{where}: lab_data.comparisons[{i}] ({comp.name}).lab: {loaded_sets[key]}"
+            )
+    return problems
 
 
 def params_json(run: RunSpec, loaded: LoadedStudy) -> str:

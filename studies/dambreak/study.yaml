@@ -71,12 +71,23 @@ probes:
     P4: [0.8245, 0.4715, 0.141]
 
 lab_data:
-  spheric2:
-    dataset: spheric2
-    file: data:spheric2_kleefsman2005/test_case_2_exp_data.dat
+  files:
+    spheric2: data:spheric2_kleefsman2005/test_case_2_exp_data.dat
     provenance: data:spheric2_kleefsman2005/PROVENANCE.txt
-    compare: {H1: H1, H2: H2, H3: H3, H4: H4, P1: P1, P2: P2, P3: P3, P4: P4}
-    note: "file columns H1/H3 are swapped (PROVENANCE.txt); hydrosph.validation swaps them back"
+  # hydrosph.validation swaps the file's H1/H3 columns back (PROVENANCE.txt caveat), so
+  # gauge H1 here is the probe at x = 0.496 m behind the box.
+  comparisons:
+    - {name: H1, sim: {quantity: level, probe: H1}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H1}}}
+    - {name: H2, sim: {quantity: level, probe: H2}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H2}}}
+    - {name: H3, sim: {quantity: level, probe: H3}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H3}}}
+    - {name: H4, sim: {quantity: level, probe: H4}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H4}}}
+    - {name: P1, sim: {quantity: pressure, probe: P1}, lab: {dataset: spheric2, variable: pressure, select: {sensor: P1}}}
+    - {name: P2, sim: {quantity: pressure, probe: P2}, lab: {dataset: spheric2, variable: pressure, select: {sensor: P2}}}
+    - {name: P3, sim: {quantity: pressure, probe: P3}, lab: {dataset: spheric2, variable: pressure, select: {sensor: P3}}}
+    - {name: P4, sim: {quantity: pressure, probe: P4}, lab: {dataset: spheric2, variable: pressure, select: {sensor: P4}}}
+
+report:
+  error_metric: H2.nrmse   # speed-vs-error and convergence plots use this one
 
 # Convergence in dp and sensitivity to the sound speed (profiles give their own values).
 sweep:

@@ -40,6 +40,12 @@ time:
   end: 0.5          # s
   output_interval: 0.1
   probe_interval: 0.01
+lab_data:
+  # Any lab series will do: the numbers test the report's plumbing, not physics.
+  comparisons:
+    - name: g1
+      sim: {quantity: level, probe: g1}
+      lab: {dataset: spheric2, variable: water_height, select: {gauge: H2}}
 probes:
   gauges:
     g1: {x: 0.1, z_min: 0.0, z_max: 1.0}
@@ -54,6 +60,11 @@ profiles:
     backend: cpu
   full:
     physics: {dp: 0.01}
+  pair:                 # two runs: keeps the engine tests short
+    backend: cpu
+    sweep:
+      grid:
+        physics.dp: [0.02, 0.01]
 """
 
 SCENE_PY = '''\
@@ -114,7 +125,8 @@ with h5py.File(a.case) as f:
 log = os.environ.get("FAKE_SOLVER_LOG")
 if log:
     with open(log, "a") as fh:
-        fh.write(f"{{a.out}} {{os.environ.get('CUDA_VISIBLE_DEVICES', '-')}}\\n")
+        fh.write(f"{{a.out}} {{os.getpid()}} {{os.environ.get('CUDA_VISIBLE_DEVICES', '-')}} "
+                 f"{{time.time()}}\\n")
 steps = 10
 for i in range(steps):
     print(f"progress step {{i + 1}}/{{steps}} t={{(i + 1) * 0.05:.2f}} s", file=sys.stderr,
@@ -130,6 +142,9 @@ part = a.out + ".part"
 write_synthetic_results(part, t_end=phys["t_end"], probe_interval=phys["probe_interval"],
                         gauges=gauges, points=points, xdmf=False)
 os.replace(part, a.out)
+if log:
+    with open(log, "a") as fh:
+        fh.write(f"{{a.out}} end {{time.time()}}\\n")
 '''
 
 

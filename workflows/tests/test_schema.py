@@ -140,16 +140,25 @@ def test_duplicate_key_is_refused(studies):
 def test_missing_lab_file_and_scene(studies):
     msg = refused(
         studies,
-        **{
-            "probes:": "lab_data:\n  lab:\n    dataset: spheric2\n"
-            "    file: data:nowhere/none.dat\nprobes:"
-        },
+        **{"probes:": "lab_data:\n  files:\n    lab: data:nowhere/none.dat\nprobes:"},
     )
-    line = line_of(studies, "file: data:nowhere")
-    assert f"study.yaml:{line}: lab_data.lab.file:" in msg and "none.dat not found" in msg
+    line = line_of(studies, "lab: data:nowhere")
+    assert f"study.yaml:{line}: lab_data.files.lab:" in msg and "none.dat not found" in msg
     (studies / "enginetest" / "scene.py").unlink()
     with pytest.raises(StudyError, match="scene.py: missing"):
         load_study("enginetest")
+
+
+def test_comparison_with_unknown_probe_or_lab_sensor(studies):
+    comp = (
+        "lab_data:\n  comparisons:\n"
+        "    - {name: a, sim: {quantity: level, probe: nope}, "
+        "lab: {dataset: spheric2, variable: water_height, select: {gauge: H9}}}\nprobes:"
+    )
+    msg = refused(studies, **{"probes:": comp})
+    line = line_of(studies, "name: a")
+    assert f"study.yaml:{line}: lab_data.comparisons[0] (a): probe 'nope' is not among" in msg
+    assert "H9" in msg and "spheric2" in msg
 
 
 def test_missing_input_mesh(studies):

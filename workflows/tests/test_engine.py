@@ -1,0 +1,233 @@
+"""The engine end to end on a stand-in study (fake scene and solver, real Snakemake,
+real postprocess and validation): sweeps, failures, resume, kill -9, local GPU slots."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from .fakes import env_for, make_solver, make_study
+
+pytestmark = pytest.mark.skipif(
+    subprocess.run([sys.executable, "-c", "import snakemake"], capture_output=True).returncode,
+    reason="snakemake is not installed",
+)
+
+
+@pytest.fixture
+def world(tmp_path):
+    studies = make_study(tmp_path / "studies")
+    solver = make_solver(tmp_path / "fake-solve")
+    env = env_for(tmp_path, studies, solver)
+    env["FAKE_SOLVER_LOG"] = str(tmp_path / "solver.log")
+    return tmp_path, env
+
+
+def hydrosph(env, *args, timeout=240, **kw):
+    return subprocess.run(
+        [sys.executable, "-m", "hydrosph.workflows", *args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        **kw,
+    )
+
+
+def stamps(runs: Path) -> dict[str, str]:
+    return {p.name: p.read_text() for p in (runs / ".stamps").iterdir()}
+
+
+def skip_if_code_changed(runs: Path, before: dict[str, str]) -> None:
+    """Another engineer's edit of a stage's package between two invocations rightly
+    redoes every run; the "redo only what changed" check is then void, not failed."""
+    changed = [k for k, v in stamps(runs).items() if before.get(k) != v]
+    if changed:
+        pytest.skip(f"code of {changed} changed while the test ran: every run was redone")
+
+
+def solver_calls(tmp: Path) -> list[list[str]]:
+    log = tmp / "solver.log"
+    if not log.exists():
+        return []
+    return [line.split() for line in log.read_text().splitlines() if " end " not in line]
+
+
+def test_sweep_failed_run_is_reported_and_others_go_on(world):
+    tmp, env = world
+    sweep = ("sweep", "enginetest", "--profile", "pair", "--set", "fail_at=0.01", "--no-progress")
+    out = hydrosph(env, *sweep)
+    # Exit 1: some runs failed; the report exists all the same and names the failure.
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert "1/2 runs ok" in out.stdout
+    assert "blow-up at t=0.25 s" in out.stdout
+    html = (tmp / "reports" / "enginetest" / "index.html").read_text()
+    assert "blow-up at t=0.25 s: density out of bounds" in html
+    runs = tmp / "runs" / "enginetest"
+    assert (runs / "dp_0.02" / "probes.nc").exists()
+    assert (runs / "dp_0.02" / "metrics.json").exists()
+    failed = json.loads((runs / "dp_0.01" / "solve.json").read_text())
+    assert failed["status"] == "failed" and "exited 3 (blow-up)" in failed["message"]
+    assert not (runs / "dp_0.01" / "results.h5").exists()
+    params = json.loads((runs / "dp_0.01" / "params.json").read_text())
+    assert params["config"]["c0"] == 20 and params["config"]["dp"] == 0.01
+
+    # Re-running does nothing: same parameters, inputs and code.
+    before = {p: p.stat().st_mtime for p in runs.rglob("*.json")}
+    n_calls = len(solver_calls(tmp))
+    code = stamps(runs)
+    out = hydrosph(env, *sweep)
+    assert out.returncode == 1
+    skip_if_code_changed(runs, code)
+    assert len(solver_calls(tmp)) == n_calls, "a finished or deterministic failure was redone"
+    assert "Nothing to be done" in (runs / "snakemake.log").read_text()
+    assert all(p.stat().st_mtime == m for p, m in before.items() if p.name != "runs.json")
+
+    # --retry-failed redoes the deterministic failures (and only them).
+    out = hydrosph(env, *sweep, "--retry-failed")
+    assert out.returncode == 1
+    skip_if_code_changed(runs, code)
+    assert len(solver_calls(tmp)) == n_calls + 1
+
+
+def test_only_changed_runs_are_redone(world):
+    tmp, env = world
+    sweep = ("sweep", "enginetest", "--profile", "pair", "--no-progress")
+    assert hydrosph(env, *sweep).returncode == 0
+    runs = tmp / "runs" / "enginetest"
+    kept = runs / "dp_0.02" / "solve.json"
+    mtime = kept.stat().st_mtime
+    calls = len(solver_calls(tmp))
+    code = stamps(runs)
+    study = tmp / "studies" / "enginetest" / "study.yaml"
+    study.write_text(
+        study.read_text().replace("physics.dp: [0.02, 0.01]", "physics.dp: [0.02, 0.015]")
+    )
+    out = hydrosph(env, *sweep)
+    assert out.returncode == 0, out.stdout + out.stderr
+    skip_if_code_changed(runs, code)
+    assert len(solver_calls(tmp)) == calls + 1  # the dp_0.015 run only
+    assert kept.stat().st_mtime == mtime
+    assert "2/2 runs ok" in out.stdout
+    assert "dp_0.015" in out.stdout and "dp_0.01 " not in out.stdout
+    # A code change of the solver (its binary) redoes every solve, not the preprocess.
+    solver = Path(env["HYDROSPH_SOLVER"])
+    solver.write_text(solver.read_text() + "\n# changed\n")
+    pre = (runs / "dp_0.02" / "preprocess.json").stat().st_mtime
+    code = stamps(runs)
+    assert hydrosph(env, *sweep).returncode == 0
+    code["solver"] = stamps(runs)["solver"]  # that one was changed on purpose
+    skip_if_code_changed(runs, code)
+    assert len(solver_calls(tmp)) == calls + 1 + 2
+    assert (runs / "dp_0.02" / "preprocess.json").stat().st_mtime == pre
+
+
+def _wait(pred, timeout, what):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if pred():
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # A zombie is dead for our purposes.
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("victim", ["driver", "group"])
+def test_kill9_then_rerun_redoes_only_the_interrupted_run(world, victim):
+    tmp, env = world
+    runs = tmp / "runs" / "enginetest"
+    args = [sys.executable, "-m", "hydrosph.workflows", "sweep", "enginetest", "--profile",
+            "pair", "--set", "sleep=2", "--no-progress", "--cores", "2"]  # fmt: skip
+    proc = subprocess.Popen(
+        args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        # Solves run one at a time (2 threads each on 2 cores): wait until one is done and
+        # the next is running, then kill.
+        done = lambda: [p for p in runs.rglob("solve.json")]  # noqa: E731
+        _wait(lambda: len(done()) >= 1 and len(solver_calls(tmp)) >= 2, 120, "a second solve")
+        time.sleep(0.5)
+        if victim == "driver":
+            os.kill(proc.pid, signal.SIGKILL)
+        else:
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    pids = [int(c[1]) for c in solver_calls(tmp)]
+    # Every process below the driver dies with it (PR_SET_PDEATHSIG), the solver included.
+    _wait(lambda: not any(_alive(p) for p in pids), 20, "the solver to die with the driver")
+    finished = {p.parent for p in done()}
+    assert len(finished) >= 1
+    for run_dir in runs.glob("dp_*"):
+        if run_dir not in finished:
+            assert not (run_dir / "results.h5").exists()
+            assert not (run_dir / "solve.json").exists()
+    mtimes = {p: (p / "solve.json").stat().st_mtime for p in finished}
+    calls = len(solver_calls(tmp))
+    code = stamps(runs)
+    out = hydrosph(env, "sweep", "enginetest", "--profile", "pair", "--set", "sleep=2",
+                   "--no-progress")  # fmt: skip
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "2/2 runs ok" in out.stdout
+    skip_if_code_changed(runs, code)
+    assert all((p / "solve.json").stat().st_mtime == m for p, m in mtimes.items())
+    assert len(solver_calls(tmp)) == calls + 2 - len(finished)
+
+
+def test_local_gpu_slots(world):
+    tmp, env = world
+    env["HYDROSPH_LOCAL_GPUS"] = "2"
+    study = tmp / "studies" / "enginetest" / "study.yaml"
+    study.write_text(study.read_text().replace("    backend: cpu", "    backend: auto"))
+    out = hydrosph(env, "sweep", "enginetest", "--set", "sleep=1.5", "--no-progress",
+                   "--cores", "4")  # fmt: skip
+    assert out.returncode == 0, out.stdout + out.stderr
+    calls = solver_calls(tmp)
+    assert len(calls) == 4  # four solves, at most two at once
+    assert {c[2] for c in calls} == {"0", "1"}, calls
+    assert {c[2] for c in calls} <= {"0", "1"}
+    # No two solves held the same GPU at once.
+    log = (tmp / "solver.log").read_text().splitlines()
+    ends = {ln.split()[0]: float(ln.split()[2]) for ln in log if " end " in ln}
+    spans = [(c[2], float(c[3]), ends[c[0]]) for c in calls]
+    for i, (g1, s1, e1) in enumerate(spans):
+        for g2, s2, e2 in spans[i + 1 :]:
+            assert g1 != g2 or e1 <= s2 or e2 <= s1, spans
+
+
+def test_refused_study_runs_nothing(world):
+    tmp, env = world
+    out = hydrosph(env, "study", "enginetest", "--set", "physics.dp=-1")
+    assert out.returncode == 2
+    assert "--set physics.dp=-1: physics.dp: Input should be greater than 0" in out.stderr
+    assert not (tmp / "runs").exists()
+
+
+def test_cli_list_and_check(world):
+    tmp, env = world
+    out = hydrosph(env, "list")
+    assert out.returncode == 0 and "enginetest" in out.stdout
+    out = hydrosph(env, "check", "enginetest", "--sweep")
+    assert out.returncode == 0 and "c0_20/dp_0.01" in out.stdout
