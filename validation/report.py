@@ -245,6 +245,11 @@ def _fill_provenance(run: dict, file_attrs: Mapping) -> None:
             run[k] = file_attrs.get(k, file_attrs.get(f"hydrosph_{k}"))
         if run[k] is None:
             raise ReportError(f"run {run['run_id']}: no {k!r} in the run dict nor in its file")
+    for k in ("particle_steps_per_second", "steps"):  # speed, when the file has it
+        if run.get(k) is None:
+            v = file_attrs.get(k, file_attrs.get(f"hydrosph_{k}"))
+            if v is not None:
+                run[k] = v
     try:
         run["wall_time"] = float(run["wall_time"])
     except (TypeError, ValueError):
@@ -320,6 +325,7 @@ def _page(
                 *param_names,
                 "wall time [s]",
                 "GPU-hours",
+                "particle-steps/s",
                 "device",
                 "backend",
                 "code version",
@@ -332,6 +338,7 @@ def _page(
                     *[r["params"].get(p, "") for p in param_names],
                     r.get("wall_time", ""),
                     gpu_hours(r) if r["status"] == "ok" else "",
+                    r.get("particle_steps_per_second", ""),
                     r.get("device", ""),
                     r.get("backend", ""),
                     r.get("code_version", ""),
@@ -477,7 +484,8 @@ def _summary_csv(path: Path, runs, comps, metrics) -> None:
         keys = sorted({k for rid in metrics for k, v in metrics[rid][c["name"]].items()
                        if isinstance(v, int | float) and not isinstance(v, bool)})  # fmt: skip
         metric_cols += [(c["name"], k) for k in keys]
-    header = ["run_id", "status", *param_names, "wall_time_s", "gpu_hours", "device",
+    header = ["run_id", "status", *param_names, "wall_time_s", "gpu_hours",
+              "particle_steps_per_second", "device",
               "backend", "code_version", "message",
               *[f"{n}.{k}" for n, k in metric_cols]]  # fmt: skip
     with open(path, "w", newline="", encoding="utf-8") as f:
@@ -488,6 +496,7 @@ def _summary_csv(path: Path, runs, comps, metrics) -> None:
             w.writerow(
                 [r["run_id"], r["status"], *[r["params"].get(p, "") for p in param_names],
                  r.get("wall_time", ""), gpu_hours(r) if r["status"] == "ok" else "",
+                 r.get("particle_steps_per_second", ""),
                  r.get("device", ""), r.get("backend", ""), r.get("code_version", ""),
                  r.get("message", ""),
                  *[m.get(n, {}).get(k, "") for n, k in metric_cols]]

@@ -145,3 +145,9 @@ def test_results_from_another_schema_version_are_named(runs, tmp_path):
     with pytest.raises(ReportError, match=r"run old-run .*schema_version is 0"):
         build_report("dambreak", [run], tmp_path / "r", lab_spec={"comparisons": [FRONT]})
     assert not (tmp_path / "r").exists()
+
+
+def test_speed_of_each_run_is_in_the_summary(report):
+    rows = list(csv.DictReader(open(report.parent / "summary.csv")))
+    # write_synthetic_results records 1e6 particle-steps per second
+    assert [r["particle_steps_per_second"] for r in rows] == ["1000000.0"] * 3 + [""]
