@@ -29,9 +29,11 @@ from scipy.spatial import cKDTree
 
 from . import case_file
 from .errors import PreprocessError
-from .geometry import DEM, Box, Geometry, Mesh, Plane, PointCloud, Sphere
+from .geometry import Geometry, Mesh, PointCloud, Sphere
 from .lattice import Lattice
 from .layers import lattice_layers, pointcloud_layers, sphere_layers
+from .massprops import mass_properties
+from .roles import Body, LJPlane, Section, Zone, unsupported_message
 from .summary import ObjectCount, Summary, estimate_gpu_bytes, quicklook
 
 #: Two particles closer than this fraction of dp overlap.
@@ -120,6 +122,11 @@ class Scene:
         self.title = str(title)
         self.operations: list[_Op] = []
         self.probes = case_file.Probes()
+        #: Roles recorded for later schema versions; write_case refuses them (roles.py).
+        self.bodies: list[Body] = []
+        self.lj_planes: list[LJPlane] = []
+        self.zones: list[Zone] = []
+        self.sections: list[Section] = []
         self._built: Particles | None = None
         self._summary: Summary | None = None
 
@@ -253,6 +260,7 @@ class Scene:
         self.probes.gauge_names.append(name)
         self.probes.gauge_positions.append(p)
         self.probes.gauge_z_max.append(float(z_max))
+        self._summary = None
 
     def point(self, name: str, position):
         """A point probe (velocity and pressure) at ``position``."""
@@ -261,6 +269,7 @@ class Scene:
         self._probe_position(name, p)
         self.probes.point_names.append(name)
         self.probes.point_positions.append(p)
+        self._summary = None
 
     def force(self, name: str, group: int, center=(0.0, 0.0, 0.0)):
         """A force probe: force and torque (about ``center``) of the fluid on the boundary
@@ -271,6 +280,86 @@ class Scene:
         self.probes.force_names.append(name)
         self.probes.force_groups.append(int(group))
         self.probes.force_centers.append(_vec3(center, "center", name))
+        self._summary = None
+
+    # ------------------------------------------------------------------ later roles
+    def body(
+        self,
+        geometry: Geometry,
+        *,
+        motion: str = "floating",
+        density=None,
+        mass=None,
+        center_of_mass=None,
+        inertia=None,
+        layers: int = 3,
+        constraints=None,
+    ) -> Body:
+        """A moving or floating body with mass properties from its geometry (``density``)
+        or given (``mass``, optionally ``center_of_mass`` and ``inertia``). Recorded with
+        its mass properties; not writable to a schema-1 case (write_case refuses it)."""
+        if motion not in ("floating", "moving"):
+            raise PreprocessError(
+                f"motion must be 'floating' or 'moving', got {motion!r}", geometry.name
+            )
+        mp = mass_properties(
+            geometry,
+            self.dp,
+            self.dimension,
+            density=density,
+            mass=mass,
+            center_of_mass=center_of_mass,
+            inertia=inertia,
+            origin=self.lattice_origin,
+        )
+        b = Body(geometry.name, geometry, motion, int(layers), mp, dict(constraints or {}))
+        self.bodies.append(b)
+        self._built = None
+        return b
+
+    def lj_plane(self, name: str, point, normal) -> LJPlane:
+        """A frictionless repulsive (Lennard-Jones) wall plane. Not writable to schema 1."""
+        p = LJPlane(name, _vec3(point, "point", name), _vec3(normal, "normal", name))
+        self.lj_planes.append(p)
+        self._built = None
+        return p
+
+    def inlet(self, name: str, geometry: Geometry, velocity) -> Zone:
+        """A pseudo-inlet zone imposing ``velocity``. Not writable to schema 1."""
+        z = Zone(name, "inlet", geometry, _vec3(velocity, "velocity", name))
+        self.zones.append(z)
+        self._built = None
+        return z
+
+    def outlet(self, name: str, geometry: Geometry) -> Zone:
+        """A particle-deleting outlet zone. Not writable to schema 1."""
+        z = Zone(name, "outlet", geometry)
+        self.zones.append(z)
+        self._built = None
+        return z
+
+    def section(self, name: str, origin, normal, size) -> Section:
+        """A flow-rate section (rectangle ``size`` = (w, h) about ``origin``). Not writable
+        to schema 1 (its /probes have no sections)."""
+        s = Section(
+            name,
+            _vec3(origin, "origin", name),
+            _vec3(normal, "normal", name),
+            tuple(float(v) for v in size),
+        )
+        self.sections.append(s)
+        self._built = None
+        return s
+
+    def _refuse_unsupported(self):
+        for b in self.bodies:
+            raise PreprocessError(unsupported_message(f"{b.motion} body", b.name), b.name)
+        for p in self.lj_planes:
+            raise PreprocessError(unsupported_message("Lennard-Jones plane", p.name), p.name)
+        for z in self.zones:
+            raise PreprocessError(unsupported_message(z.kind, z.name), z.name)
+        for s in self.sections:
+            raise PreprocessError(unsupported_message("flow-rate section", s.name), s.name)
 
     # ------------------------------------------------------------------ build
     def _lattice(self, staggered=False):
@@ -510,7 +599,8 @@ class Scene:
         if len(pos) == 0:
             raise PreprocessError("the scene has no particles: add fill or boundary calls", "Scene")
         self._built = Particles(pos, normal, velocity, kind, group, source)
-        self._summary = self._make_summary(self._built, time.perf_counter() - t0)
+        self._build_seconds = time.perf_counter() - t0
+        self._summary = self._make_summary(self._built, self._build_seconds)
         return self._built
 
     def _in_bounds(self, g, pts, margin):
@@ -585,11 +675,19 @@ class Scene:
                 "points": list(self.probes.point_names),
                 "forces": list(self.probes.force_names),
             },
+            declared_unsupported=[
+                f"body {b.name} (mass {b.mass_properties.mass:.4g} kg)" for b in self.bodies
+            ]
+            + [f"LJ plane {p.name}" for p in self.lj_planes]
+            + [f"{z.kind} {z.name}" for z in self.zones]
+            + [f"section {s.name}" for s in self.sections],
         )
 
     def summary(self) -> Summary:
         """Counts per role and object, smallest feature in particles, GPU memory estimate."""
-        self.build()
+        p = self.build()
+        if self._summary is None:
+            self._summary = self._make_summary(p, self._build_seconds)
         return self._summary
 
     def quicklook(self, path, **kw) -> None:
@@ -652,6 +750,7 @@ class Scene:
         rho0 dp^d, densities rho0. Returns the build summary."""
         from . import __version__
 
+        self._refuse_unsupported()
         cfg = self.resolve_config(physics)
         p = self.build()
         try:
@@ -680,7 +779,7 @@ class Scene:
             title=self.title,
             created_by=f"hydrosph.preprocess {__version__}",
         )
-        return self._summary
+        return self.summary()
 
 
-__all__ = ["DEM", "Box", "Plane", "Scene"]
+__all__ = ["Particles", "Scene"]

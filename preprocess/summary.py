@@ -78,6 +78,8 @@ class Summary:
         for kind, names in self.probes.items():
             if names:
                 lines.append(f"{kind}: {', '.join(names)}")
+        if self.declared_unsupported:
+            lines.append("not writable to a schema-1 case: " + ", ".join(self.declared_unsupported))
         lines.append(
             f"estimated GPU memory: {self.estimated_gpu_bytes / 2**30:.2f} GiB "
             f"({BYTES_PER_PARTICLE} B/particle estimate)"
