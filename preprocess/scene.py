@@ -78,6 +78,32 @@ def _vec3(v, what, owner="Scene"):
     return a
 
 
+class _Occupancy:
+    """Which cubic-lattice sites of the domain hold a particle: a boolean table, O(1) per
+    query, no sorting (a 50 M-particle scene's domain is ~1e8 sites, 100 MB)."""
+
+    def __init__(self, lattice: Lattice, domain):
+        self.index, self.size = lattice.domain_index(*domain)
+        self.table = None
+
+    def _ensure(self):
+        if self.table is None:
+            self.table = np.zeros(self.size, dtype=bool)
+
+    def add(self, points):
+        self._ensure()
+        self.table[self.index(points)] = True
+
+    def remove(self, points):
+        if self.table is not None and len(points):
+            self.table[self.index(points)] = False
+
+    def hit(self, points):
+        if self.table is None:
+            return np.zeros(len(points), dtype=bool)
+        return self.table[self.index(points)]
+
+
 class Scene:
     """A case to build.
 
@@ -409,23 +435,21 @@ class Scene:
                 chunks.append(pts[g.contains(pts, dim, dp)])
         return np.concatenate(chunks) if chunks else np.zeros((0, 3))
 
-    def _near(self, a: _Batch | np.ndarray, a_lat: bool, b_list: list[_Batch], radius: float):
-        """Mask over the points of ``a``: within ``radius`` (< dp) of a point of ``b_list``.
+    def _near(
+        self, a: np.ndarray, a_lat: bool, b_list: list[_Batch], radius: float, occ: _Occupancy
+    ):
+        """Mask over the points ``a``: within ``radius`` (< dp) of a point of ``b_list``.
 
-        Cubic-lattice points against cubic-lattice points: the same site or >= dp apart,
-        so an exact key match decides. Everything else: a k-d tree over the nearby part."""
+        Cubic-lattice points against cubic-lattice points are the same site or >= dp
+        apart, so the occupancy table ``occ`` (holding the lattice points of ``b_list``)
+        decides. Everything else: a k-d tree over the nearby part."""
         mask = np.zeros(len(a), dtype=bool)
-        b_lat = [b.pos for b in b_list if b.on_lattice and len(b.pos)]
-        b_off = [b.pos for b in b_list if not b.on_lattice and len(b.pos)]
-        if a_lat and b_lat and len(a):
-            # An occupancy table over the domain's lattice: O(n), no sort.
-            index, size = self._lattice().domain_index(*self.domain)
-            occupied = np.zeros(size, dtype=bool)
-            for b in b_lat:
-                occupied[index(b)] = True
-            mask |= occupied[index(a)]
-        others = b_off + ([] if a_lat else b_lat)
-        if others and len(a):
+        if not len(a):
+            return mask
+        if a_lat:
+            mask |= occ.hit(a)
+        others = [b.pos for b in b_list if len(b.pos) and (not b.on_lattice or not a_lat)]
+        if others:
             b = np.concatenate(others)
             lo, hi = a.min(axis=0) - radius, a.max(axis=0) + radius
             b = b[np.all((b >= lo) & (b <= hi), axis=1)]
@@ -464,6 +488,7 @@ class Scene:
 
         # 1. boundary layers
         bnd: list[_Batch] = []
+        occ_b = _Occupancy(self._lattice(), self.domain)
         for i, op in enumerate(ops):
             if op.kind != "boundary":
                 continue
@@ -497,8 +522,10 @@ class Scene:
                 )
             self._check_domain(pos, "boundary", g)
             if bnd:
-                keep = ~self._near(pos, on_lat, bnd, radius)
+                keep = ~self._near(pos, on_lat, bnd, radius, occ_b)
                 pos, nrm = pos[keep], nrm[keep]
+            if on_lat:
+                occ_b.add(pos)
             bnd.append(_Batch(pos, i, on_lat, nrm=nrm))
 
         # 2. punch
@@ -511,12 +538,16 @@ class Scene:
                     continue
                 cand = self._in_bounds(op.geom, b.pos, 0.0)
                 if len(cand):
+                    gone = cand[op.geom.contains(b.pos[cand], dim, dp)]
+                    if b.on_lattice:
+                        occ_b.remove(b.pos[gone])
                     keep = np.ones(len(b.pos), dtype=bool)
-                    keep[cand[op.geom.contains(b.pos[cand], dim, dp)]] = False
+                    keep[gone] = False
                     b.pos, b.nrm = b.pos[keep], b.nrm[keep]
 
         # 3. fluid
         fl: list[_Batch] = []
+        occ_f = _Occupancy(self._lattice(), self.domain)
         for i, op in enumerate(ops):
             if op.kind != "fill":
                 continue
@@ -534,31 +565,41 @@ class Scene:
             self._check_domain(pos, "fill", g)
             on_lat = op.opts["lattice"] == "cubic"
             if fl:
-                pos = pos[~self._near(pos, on_lat, fl, radius)]
+                pos = pos[~self._near(pos, on_lat, fl, radius, occ_f)]
+            if on_lat:
+                occ_f.add(pos)
             fl.append(_Batch(pos, i, on_lat, vel=op.opts["velocity"]))
+        del occ_f
 
-        # 4. unfill
-        for op in ops:
-            if op.kind != "unfill":
+        # 4. unfill: one removal mask per fill, applied once (no copy per unfill)
+        unfills = [op for op in ops if op.kind == "unfill"]
+        for b in fl:
+            if not len(b.pos) or not unfills:
                 continue
-            g, dist = op.geom, op.opts["distance"]
-            for b in fl:
-                cand = self._in_bounds(g, b.pos, dist)
+            gone = np.zeros(len(b.pos), dtype=bool)
+            # Many small unfills (baffles of a fish pass) in a big fill: find candidates
+            # through the particles sorted by x instead of scanning all of them each time.
+            xsort = None
+            if len(unfills) > 3:
+                order = np.argsort(b.pos[:, 0], kind="stable")
+                xsort = (order, b.pos[order, 0])
+            for op in unfills:
+                g, dist = op.geom, op.opts["distance"]
+                cand = self._in_bounds(g, b.pos, dist, xsort)
                 if not len(cand):
                     continue
                 pts = b.pos[cand]
                 rm = g.contains(pts, dim, dp)
                 if dist > 0:
                     rm |= self._within(g, pts, dist)
-                keep = np.ones(len(b.pos), dtype=bool)
-                keep[cand[rm]] = False
-                b.pos = b.pos[keep]
+                gone[cand[rm]] = True
+            b.pos = b.pos[~gone]
 
         # 5. fluid overlapping boundary
         for b in fl:
             if not len(b.pos) or not bnd:
                 continue
-            bad = self._near(b.pos, b.on_lattice, bnd, radius)
+            bad = self._near(b.pos, b.on_lattice, bnd, radius, occ_b)
             if np.any(bad):
                 p = b.pos[bad]
                 allb = np.concatenate([x.pos for x in bnd])
@@ -603,15 +644,26 @@ class Scene:
         self._summary = self._make_summary(self._built, self._build_seconds)
         return self._built
 
-    def _in_bounds(self, g, pts, margin):
+    def _in_bounds(self, g, pts, margin, xsort=None):
         """Indices of the points in the bounding box of ``g`` grown by ``margin``: the only
         candidates an unfill or punch must test (a cheap cut for small objects in big
-        scenes)."""
+        scenes). ``xsort``: the points' order by x and their sorted x, to cut the x range by
+        bisection."""
         b = g.bounds(self.dimension) if len(pts) else None
         if b is None:
             return np.arange(len(pts))
         lo, hi = b[0] - margin - 1e-9 * self.dp, b[1] + margin + 1e-9 * self.dp
+        lo = np.where(np.isfinite(lo), lo, -np.inf)
         axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
+        if xsort is not None:
+            order, xs = xsort
+            i0, i1 = np.searchsorted(xs, lo[0]), np.searchsorted(xs, hi[0], side="right")
+            idx = np.sort(order[i0:i1])
+            sub = pts[idx]
+            m = np.ones(len(idx), dtype=bool)
+            for ax in axes[1:]:
+                m &= (sub[:, ax] >= lo[ax]) & (sub[:, ax] <= hi[ax])
+            return idx[m]
         m = np.ones(len(pts), dtype=bool)
         for ax in axes:
             m &= (pts[:, ax] >= lo[ax]) & (pts[:, ax] <= hi[ax])
