@@ -14,6 +14,7 @@ enum class ViscosityType { artificial, laminar };
 enum class DiffusionType { none, molteni_colagrossi2009, fourtakas2019 };
 enum class BoundaryFriction { full, no_tangential, no_viscous };
 enum class IntegratorType { predictor_corrector, symplectic };
+enum class WallVelocity { zero, adami2012 };
 
 enum ParticleKind : uint8_t { kFluid = 0, kBoundary = 1 };
 
@@ -28,6 +29,7 @@ struct CaseConfig {
   DiffusionType diffusion = DiffusionType::none;
   double delta = 0;
   BoundaryFriction friction = BoundaryFriction::full;
+  WallVelocity wall_velocity = WallVelocity::zero;  // of wall particles in the viscous term
   IntegratorType integrator = IntegratorType::predictor_corrector;
   double cfl = 0.3, dt_force_factor = 0.25, dt_viscous_factor = 0.125, dt_fixed = 0;
   double t_end = 0, output_interval = 0, probe_interval = 0, checkpoint_interval = 0;
@@ -98,5 +100,6 @@ const char* to_string(ViscosityType);
 const char* to_string(DiffusionType);
 const char* to_string(BoundaryFriction);
 const char* to_string(IntegratorType);
+const char* to_string(WallVelocity);
 
 }  // namespace hydrosph

@@ -56,12 +56,12 @@ struct AsFloat {
   F f;
   __host__ __device__ float operator()(uint32_t i) const {
     const float v = f(i);
-    return v != v ? __uint_as_float(0x7fc00000u) : v;
+    return v != v ? uint_as_float(0x7fc00000u) : v;
   }
 };
 struct NanMax {
   __host__ __device__ float operator()(float a, float b) const {
-    if (a != a || b != b) return __uint_as_float(0x7fc00000u);
+    if (a != a || b != b) return uint_as_float(0x7fc00000u);
     return a > b ? a : b;
   }
 };

@@ -44,7 +44,7 @@ const std::set<std::string> kConfigAttrs = {
     "nu", "density_diffusion", "delta", "boundary", "boundary_friction", "integrator", "cfl",
     "dt_force_factor", "dt_viscous_factor", "dt_fixed", "t_end", "output_interval",
     "probe_interval", "checkpoint_interval", "domain_min", "domain_max", "periodic",
-    "rho_bounds", "max_speed", "derivation"};
+    "rho_bounds", "max_speed", "derivation", "wall_velocity"};
 
 void read_config(const Reader& r, CaseConfig& c) {
   for (const auto& a : h5::attr_names(r.cfg))
@@ -78,6 +78,10 @@ void read_config(const Reader& r, CaseConfig& c) {
                                                  {"no_tangential", BoundaryFriction::no_tangential},
                                                  {"no_viscous", BoundaryFriction::no_viscous}})
                    : BoundaryFriction::full;
+  c.wall_velocity = r.has("wall_velocity")
+                        ? r.choice<WallVelocity>("wall_velocity", {{"zero", WallVelocity::zero},
+                                                                   {"adami2012", WallVelocity::adami2012}})
+                        : WallVelocity::zero;
   c.integrator = r.choice<IntegratorType>(
       "integrator", {{"predictor_corrector", IntegratorType::predictor_corrector},
                      {"symplectic", IntegratorType::symplectic}});

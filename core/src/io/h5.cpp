@@ -247,12 +247,14 @@ std::vector<std::string> read_strings(hid_t loc, const std::string& path, const 
 void write_attr(hid_t loc, const std::string& name, const double* v, size_t n) {
   const hsize_t dim = n;
   Handle sp(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &dim, nullptr), H5Sclose);
+  if (has_attr(loc, name)) H5Adelete(loc, name.c_str());  // rewritten on restart
   Handle a(H5Acreate2(loc, name.c_str(), H5T_IEEE_F64LE, sp.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   check(H5Awrite(a.id(), H5T_NATIVE_DOUBLE, v), "write attribute " + name);
 }
 void write_attr(hid_t loc, const std::string& name, const long long* v, size_t n) {
   const hsize_t dim = n;
   Handle sp(n == 1 ? H5Screate(H5S_SCALAR) : H5Screate_simple(1, &dim, nullptr), H5Sclose);
+  if (has_attr(loc, name)) H5Adelete(loc, name.c_str());  // rewritten on restart
   Handle a(H5Acreate2(loc, name.c_str(), H5T_STD_I64LE, sp.id(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   check(H5Awrite(a.id(), H5T_NATIVE_LLONG, v), "write attribute " + name);
 }

@@ -31,6 +31,7 @@ void copy_config(hid_t file, const CaseConfig& c) {
   h5::write_attr(id, "delta", c.delta);
   h5::write_attr(id, "boundary", std::string("dbc"));
   h5::write_attr(id, "boundary_friction", std::string(to_string(c.friction)));
+  h5::write_attr(id, "wall_velocity", std::string(to_string(c.wall_velocity)));
   h5::write_attr(id, "integrator", std::string(to_string(c.integrator)));
   h5::write_attr(id, "cfl", c.cfl);
   h5::write_attr(id, "dt_force_factor", c.dt_force_factor);
@@ -115,8 +116,11 @@ ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const
 ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, long long probe_rows,
                              long long frames)
     : final_(final_path), case_(c), rows_(probe_rows), frames_(frames) {
+  // An interrupted run left results.h5.part; a run stopped by --max-steps finished its
+  // file, which the restart reopens and continues.
+  if (!fs::exists(part_path()) && fs::exists(final_)) fs::rename(final_, part_path());
   if (!fs::exists(part_path()))
-    throw InputError(part_path() + ": the partial results of the interrupted run are needed to "
+    throw InputError(part_path() + ": the results of the interrupted run are needed to "
                                    "restart (they are written beside the checkpoint)");
   file_ = h5::open_file_rw(part_path());
   const hid_t f = file_.id();

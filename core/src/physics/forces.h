@@ -24,6 +24,7 @@ struct ForcesArgs {
   const uint32_t* cell_start;
   float4v* ace;      // out: (ax, ay, az, drho/dt)
   float2v* dtterm;   // out: (|a|, signal speed c_i + max_j h|v.r|/(r^2+eta^2))
+  const float4v* ghost;  // no-slip wall velocity for the viscous term, or nullptr
   uint32_t n;
   bool boundary_forces;  // also sum the fluid force on boundary particles (force probes)
 };
@@ -77,6 +78,13 @@ struct ForcesEvaluator {
         if constexpr (Visc == ViscosityType::artificial) {
           artificial_viscosity_monaghan1992(p, mj, rhoi, rhoj, ci, p.eos.sound_speed(rhoj), vr, r2,
                                             f, rx, ry, rz, px, py, pz);
+        } else if (mixed && a.ghost) {
+          // fluid-wall pair with the no-slip wall velocity (no_slip_adami2012.h)
+          const float4v gw = a.ghost[fluid_i ? j : i];
+          const float4v vf = fluid_i ? vi : vj;
+          const float s = fluid_i ? 1.f : -1.f;  // v_ij = v_i - v_j
+          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, s * (vf.x - gw.x), s * (vf.y - gw.y),
+                                        s * (vf.z - gw.z), px, py, pz);
         } else {
           laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, vx, vy, vz, px, py, pz);
         }

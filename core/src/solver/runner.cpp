@@ -166,18 +166,18 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
     }
   }
   if (tty && !o.quiet) std::fputc('\n', stderr);
-  // Final state: probes (if not sampled at this very time), frame and checkpoint.
+  // Final state: checkpoint first (its row and frame counts exclude the end-of-run sample
+  // and frame, so a restart from it continues exactly as the uninterrupted run), then
+  // probes (if not sampled at this very time) and the last frame.
   const SolverClock end = s.clock();
   ProbeSample ps = s.sample_now();
   check_sample(ps);
   if (s.error_flags() != 0) fail("non-finite state");
-  if (w && end.time > last_sample_time) w->write_sample(ps, wall());
   s.download(st);
-  if (w) w->write_frame(st, end.time, end.step);
-  advance(next_probe, k.probe_interval, end.time);
-  advance(next_frame, k.output_interval, end.time);
   write_checkpoint(checkpoint, c, st, end, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
                    next_frame, next_cp, s.backend());
+  if (w && end.time > last_sample_time) w->write_sample(ps, wall());
+  if (w) w->write_frame(st, end.time, end.step);
   RunSummary r;
   r.steps = end.step - start.step;
   r.particles = (long long)c.particles.size();

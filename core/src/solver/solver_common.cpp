@@ -51,6 +51,8 @@ const char* to_string(IntegratorType i) {
   return i == IntegratorType::predictor_corrector ? "predictor_corrector" : "symplectic";
 }
 
+const char* to_string(WallVelocity v) { return v == WallVelocity::zero ? "zero" : "adami2012"; }
+
 namespace {
 
 [[noreturn]] void fail(const std::string& where, const std::string& field, const std::string& what) {
@@ -97,6 +99,10 @@ void validate_case(const Case& c, const std::string& w) {
   if (k.viscosity == ViscosityType::artificial) non_negative(w, "alpha", k.alpha);
   if (k.viscosity == ViscosityType::laminar) positive(w, "nu", k.nu);
   if (k.diffusion != DiffusionType::none) non_negative(w, "delta", k.delta);
+  if (k.wall_velocity == WallVelocity::adami2012 && k.viscosity != ViscosityType::laminar)
+    fail(w, "/config attribute 'wall_velocity'",
+         "'adami2012' acts on the laminar viscous term: it needs viscosity = 'laminar' (artificial "
+         "viscosity has no wall shear to correct)");
   if (!(k.rho_bounds[0] > 0 && k.rho_bounds[1] > k.rho_bounds[0]))
     fail(w, "/config attribute 'rho_bounds'", "expected 0 < min < max");
   if (k.dimension == 2) {

@@ -13,6 +13,7 @@
 #include "hydrosph/solver.h"
 #include "physics/forces.h"
 #include "physics/integrators.h"
+#include "physics/no_slip_adami2012.h"
 #include "physics/probes.h"
 #include "solver/device_array.h"
 #include "solver/grid_setup.h"
@@ -55,7 +56,11 @@ struct Rebin {
 template <class B>
 class SolverImpl final : public Solver {
  public:
-  SolverImpl(const Case& c, const SolverOptions&) : cfg_(c.config), probes_(c.probes) {
+  SolverImpl(const Case& c, const SolverOptions&)
+      : cfg_(c.config),
+        probes_(c.probes),
+        no_slip_(c.config.viscosity == ViscosityType::laminar &&
+                 c.config.wall_velocity == WallVelocity::adami2012) {
     grid_ = make_cell_grid(cfg_);
     phys_ = PhysicsParams::from(cfg_);
     n_ = uint32_t(c.particles.size());
@@ -213,6 +218,7 @@ class SolverImpl final : public Solver {
     perm_alt_.allocate(n_, tally_);
     cell_start_.allocate(size_t(grid_.ncells) + 1, tally_);
     flag_.allocate(1, tally_);
+    if (no_slip_) ghost_.allocate(n_, tally_);
     // Probe sample points: gauges are sampled every dp/2 along their vertical line.
     std::vector<double3v> gpts;
     gauge_offsets_.assign(1, 0);
@@ -263,8 +269,16 @@ class SolverImpl final : public Solver {
   }
 
   void forces(DeviceArray<B, float4v>& velrho) {
+    if (no_slip_) {
+      dispatch_kernel_only(cfg_, [&](auto kern) {
+        B::for_each(n_, NoSlipGhostVelocity<decltype(kern)>{poscell_.data(), velrho.data(), kind_.data(),
+                                                            cell_start_.data(), ghost_.data(), grid_,
+                                                            kern, phys_.support2});
+      });
+    }
     ForcesArgs fa{poscell_.data(), velrho.data(), mass_.data(), kind_.data(), cell_start_.data(),
-                  ace_.data(), dtterm_.data(), n_, probes_.forces() > 0};
+                  ace_.data(), dtterm_.data(), no_slip_ ? ghost_.data() : nullptr, n_,
+                  probes_.forces() > 0};
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
       using K = typename M::Kernel;
@@ -356,7 +370,8 @@ class SolverImpl final : public Solver {
   MemoryTally tally_;
   typename B::Workspace ws_;
   DeviceArray<B, double3v> pos_a_, pos_b_, pos_spare_;
-  DeviceArray<B, float4v> velrho_a_, velrho_b_, f4_spare_, poscell_, ace_;
+  bool no_slip_ = false;
+  DeviceArray<B, float4v> velrho_a_, velrho_b_, f4_spare_, poscell_, ace_, ghost_;
   DeviceArray<B, float2v> dtterm_;
   DeviceArray<B, float> mass_, mass_spare_;
   DeviceArray<B, uint8_t> kind_, kind_spare_;

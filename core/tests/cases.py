@@ -1,0 +1,116 @@
+"""The analytic and laboratory cases of the solver's physics tests, as case.h5 files."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from casegen import G, box_walls, default_config, hydrostatic_rho, lattice, write_case
+
+
+def hydrostatic_tank(path, dim=2, dp=0.02, H=0.4, L=0.4, W=0.2, t_end=1.0, **kw):
+    """Water at rest, H deep, in a tank L long (and W wide in 3D) with 3 layers of DBC."""
+    hi = [L, W if dim == 3 else 0.0, H]
+    fluid = lattice([0, 0, 0], hi, dp, dim)
+    walls = box_walls([0, 0, 0], [L, hi[1], H + 3 * dp], dp, 3, dim)
+    c0 = kw.pop("c0", 10 * np.sqrt(G * H))
+    m = 4 * dp
+    cfg = default_config(
+        dim,
+        dp,
+        c0=c0,
+        t_end=t_end,
+        domain_min=[-m, -m if dim == 3 else 0.0, -m],
+        domain_max=[L + m, (hi[1] + m) if dim == 3 else 0.0, H + 10 * dp],
+        probe_interval=t_end / 50,
+        output_interval=t_end / 2,
+        **kw,
+    )
+    # Both fluid and boundary start at the hydrostatic density of their depth, so that
+    # the tank starts at rest (a DBC wall at rho0 would first pull the fluid in).
+    zb = np.minimum(walls[:, 2], H)
+    rho = np.concatenate([hydrostatic_rho(fluid[:, 2], H, c0=c0), hydrostatic_rho(zb, H, c0=c0)])
+    probes = {
+        "points": {
+            "name": ["bed", "mid"],
+            "position": [[L / 2, hi[1] / 2, 2 * dp], [L / 2, hi[1] / 2, H / 2]],
+        },
+        "gauges": {"name": ["centre"], "position": [[L / 2, hi[1] / 2, 0.0]], "z_max": [H + 6 * dp]},
+    }
+    # The bed (boundary particles below z = 0) is group 1: its force probe measures the
+    # mean bed pressure; side walls are group 2.
+    group = np.concatenate([np.zeros(len(fluid), np.int32), np.where(walls[:, 2] < 0, 1, 2)])
+    probes["forces"] = {"name": ["bed_force"], "group": [1], "center": [[L / 2, hi[1] / 2, 0.0]]}
+    write_case(path, fluid, walls, cfg, rho_fluid=rho[: len(fluid)], probes=probes, group=group)
+    _set_density(path, rho)
+    return cfg
+
+
+def dam_break_2d(path, L=0.146, dp=None, t_end=0.4, tank=4.0, **kw):
+    """Koshizuka & Oka 1996 / Martin & Moyce 1952: column L wide, 2L high, in a tank 4L
+    long (walls left, right, bed), released at t = 0."""
+    dp = dp or L / 20
+    H = 2 * L
+    fluid = lattice([0, 0, 0], [L, 0, H], dp, 2)
+    walls = box_walls([0, 0, 0], [tank * L, 0, 2 * H], dp, 3, 2)
+    c0 = kw.pop("c0", 15 * np.sqrt(G * H))
+    m = 4 * dp
+    cfg = default_config(
+        2,
+        dp,
+        c0=c0,
+        t_end=t_end,
+        alpha=kw.pop("alpha", 0.05),
+        domain_min=[-m, 0.0, -m],
+        domain_max=[tank * L + m, 0.0, 3 * H],
+        probe_interval=0.01,
+        output_interval=0.01,
+        **kw,
+    )
+    zb = np.minimum(walls[:, 2], H)
+    rho = np.concatenate([hydrostatic_rho(fluid[:, 2], H, c0=c0), hydrostatic_rho(zb, H, c0=c0)])
+    write_case(path, fluid, walls, cfg, rho_fluid=rho[: len(fluid)])
+    _set_density(path, rho)
+    return cfg
+
+
+def poiseuille_2d(path, d=0.1, dp=None, nu=0.01, u_max=0.01, t_end=2.0, hfac=1.5, **kw):
+    """Plane Poiseuille flow between plates at z = 0 and z = d, periodic along x, driven by
+    a body force g_x = 8 nu u_max / d^2 (laminar viscosity).
+
+    h = 1.5 dp: the lattice sum of the viscous operator (Lo & Shao 2002 with eta^2 =
+    0.01 h^2) recovers the Laplacian to 1.5 % at h/dp = 1.5 but only to 3.7 % at 1.3
+    (sum_j V_j F x_j^2 r^2/(r^2+eta^2) on the square lattice: 0.985 and 0.963), an error
+    that does not shrink with dp at fixed h/dp."""
+    dp = dp or d / 20
+    Lx = 20 * dp  # a whole number of spacings, so the lattice is periodic; several cells of 2h
+    fluid = lattice([0, 0, 0], [Lx, 0, d], dp, 2)
+    walls = box_walls([0, 0, 0], [Lx, 0, d], dp, 3, 2, open_top=False, periodic=(True, False, False))
+    gx = 8 * nu * u_max / d**2
+    cfg = default_config(
+        2,
+        dp,
+        c0=kw.pop("c0", 10 * u_max * 5),
+        gravity=[gx, 0.0, 0.0],
+        viscosity="laminar",
+        nu=nu,
+        density_diffusion="none",
+        h=hfac * dp,
+        wall_velocity=kw.pop("wall_velocity", "adami2012"),
+        t_end=t_end,
+        periodic=[1, 0, 0],
+        domain_min=[0.0, 0.0, -4 * dp],
+        domain_max=[Lx, 0.0, d + 4 * dp],
+        probe_interval=t_end / 20,
+        output_interval=t_end / 4,
+        **kw,
+    )
+    cfg.pop("alpha")
+    write_case(path, fluid, walls, cfg)
+    return cfg, gx
+
+
+def _set_density(path, rho):
+    import h5py
+
+    with h5py.File(path, "a") as f:
+        f["particles/density"][...] = rho

@@ -1,0 +1,103 @@
+"""Bad input: one message naming the field and what was expected, exit code 2, and no
+results file left behind."""
+
+import h5py
+import numpy as np
+import pytest
+
+from casegen import run_solver
+from cases import dam_break_2d
+
+
+def _case(tmp_path):
+    case = tmp_path / "case.h5"
+    dam_break_2d(case, dp=0.146 / 8, t_end=0.01)
+    return case
+
+
+def _expect_refusal(tmp_path, case, *needles):
+    r = run_solver(case, "-o", str(tmp_path / "out" / "results.h5"))
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.stderr  # one message
+    for n in needles:
+        assert n in r.stderr, (n, r.stderr)
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def _edit(case, fn):
+    with h5py.File(case, "a") as f:
+        fn(f)
+
+
+@pytest.mark.parametrize(
+    "edit,needles",
+    [
+        (lambda f: f["config"].attrs.__delitem__("c0"), ["/config attribute 'c0'", "missing"]),
+        (lambda f: f["config"].attrs.__setitem__("c0", "fast"), ["'c0'", "expected a number"]),
+        (lambda f: f["config"].attrs.__setitem__("c0", -3.0), ["'c0'", "positive"]),
+        (lambda f: f["config"].attrs.__setitem__("kernel", "gauss"), ["'kernel'", "wendland_c2"]),
+        (lambda f: f["config"].attrs.__setitem__("c_0", 3.0), ["'c_0'", "unknown attribute"]),
+        (lambda f: f.attrs.__setitem__("schema_version", 7), ["schema_version", "version 1"]),
+        (lambda f: f.attrs.__setitem__("schema", "other"), ["'schema'", "hydrosph-case"]),
+        (lambda f: f.__delitem__("particles/mass"), ["/particles/mass", "missing"]),
+        (
+            lambda f: f["particles/position"].__setitem__((0, 0), np.nan),
+            ["/particles/position", "row 0", "not finite"],
+        ),
+        (
+            lambda f: f["particles/position"].__setitem__((3, 2), 50.0),
+            ["/particles/position", "row 3", "outside the domain"],
+        ),
+        (lambda f: f["particles/kind"].__setitem__(2, 5), ["/particles/kind", "row 2"]),
+        (
+            lambda f: f["config"].attrs.__setitem__("wall_velocity", "adami2012"),
+            ["'wall_velocity'", "laminar"],
+        ),
+        (lambda f: f.create_group("inlets"), ["/inlets", "not supported"]),
+    ],
+    ids=[
+        "missing-field",
+        "ill-typed",
+        "out-of-range",
+        "bad-choice",
+        "unknown-attribute",
+        "schema-version",
+        "schema",
+        "missing-dataset",
+        "nan-position",
+        "out-of-domain",
+        "bad-kind",
+        "impossible-combination",
+        "unsupported-group",
+    ],
+)
+def test_bad_case_is_refused(solver, tmp_path, edit, needles):
+    case = _case(tmp_path)
+    _edit(case, edit)
+    _expect_refusal(tmp_path, case, *needles)
+
+
+def test_not_hdf5(solver, tmp_path):
+    case = tmp_path / "case.h5"
+    case.write_text("not a case")
+    _expect_refusal(tmp_path, case, "cannot be opened as an HDF5 file")
+
+
+def test_check_mode(solver, tmp_path):
+    case = _case(tmp_path)
+    r = run_solver(case, "--check")
+    assert r.returncode == 0 and "valid" in r.stdout
+
+
+def test_blow_up_is_reported_and_results_kept_as_failed(solver, tmp_path):
+    case = _case(tmp_path)
+    # a fluid particle fired through the bed at 50 m/s (above max_speed = c0)
+    _edit(case, lambda f: f["particles/velocity"].__setitem__((0, 2), -50.0))
+    out = tmp_path / "out"
+    out.mkdir()
+    r = run_solver(case, "-o", str(out / "results.h5"))
+    assert r.returncode == 3, r.stderr
+    assert "blow-up at t =" in r.stderr and "particle: id 0" in r.stderr
+    assert not (out / "results.h5").exists()
+    assert (out / "results.h5.failed").exists()

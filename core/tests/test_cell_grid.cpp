@@ -1,0 +1,102 @@
+// Neighbour search against brute force, with and without periodic axes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "backend/cpu_backend.h"
+#include "neighbours/neighbour_loop.h"
+#include "solver/grid_setup.h"
+
+using namespace hydrosph;
+
+namespace {
+
+void check(int dim, bool periodic_x) {
+  CaseConfig c;
+  c.dimension = dim;
+  c.h = 0.013;
+  c.domain_min[0] = c.domain_min[1] = c.domain_min[2] = 0;
+  c.domain_max[0] = 0.2;
+  c.domain_max[1] = dim == 3 ? 0.11 : 0;
+  c.domain_max[2] = 0.13;
+  c.periodic[0] = periodic_x;
+  const CellGrid g = make_cell_grid(c);
+  EXPECT_GE(g.cs[0], 2 * c.h);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = 600;
+  std::vector<double3v> x(n);
+  for (auto& p : x) p = double3v{u(rng) * 0.2, dim == 3 ? u(rng) * 0.11 : 0, u(rng) * 0.13};
+  std::vector<float4v> pc(n);
+  for (int i = 0; i < n; ++i) {
+    bool out;
+    double3v y = x[i];
+    pc[i] = g.locate(y, out);
+    ASSERT_FALSE(out);
+  }
+  // sort by cell
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return float_as_uint(pc[a].w) < float_as_uint(pc[b].w);
+  });
+  std::vector<float4v> spc(n);
+  std::vector<double3v> sx(n);
+  std::vector<uint32_t> keys(n);
+  for (int i = 0; i < n; ++i) {
+    spc[i] = pc[order[i]];
+    sx[i] = x[order[i]];
+    keys[i] = float_as_uint(spc[i].w);
+  }
+  std::vector<uint32_t> start(g.ncells + 1);
+  CpuBackend::for_each(n, CellStartFill{keys.data(), start.data(), uint32_t(n), g.ncells});
+  const double s2 = 4 * c.h * c.h;
+  for (int i = 0; i < n; ++i) {
+    std::set<int> found;
+    for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float rx, float ry, float rz) {
+      const double r2 = double(rx) * rx + double(ry) * ry + double(rz) * rz;
+      if (r2 < s2 && int(j) != i) {
+        found.insert(int(j));
+        // the separation from cell-relative coordinates equals the true one to float
+        double dx = sx[i].x - sx[j].x;
+        if (periodic_x) dx -= 0.2 * std::round(dx / 0.2);
+        EXPECT_NEAR(rx, dx, 1e-6);
+        EXPECT_NEAR(rz, sx[i].z - sx[j].z, 1e-6);
+      }
+    });
+    std::set<int> brute;
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      double dx = sx[i].x - sx[j].x, dy = sx[i].y - sx[j].y, dz = sx[i].z - sx[j].z;
+      if (periodic_x) dx -= 0.2 * std::round(dx / 0.2);
+      if (dx * dx + dy * dy + dz * dz < s2 * (1 - 1e-6)) brute.insert(j);
+    }
+    for (int j : brute) EXPECT_TRUE(found.count(j)) << "missed neighbour " << j << " of " << i;
+  }
+}
+
+}  // namespace
+
+TEST(CellGrid, Neighbours2D) { check(2, false); }
+TEST(CellGrid, Neighbours3D) { check(3, false); }
+TEST(CellGrid, NeighboursPeriodic2D) { check(2, true); }
+TEST(CellGrid, NeighboursPeriodic3D) { check(3, true); }
+
+TEST(CellGrid, PeriodicCellsDivideThePeriod) {
+  CaseConfig c;
+  c.dimension = 2;
+  c.h = 0.013;
+  c.domain_max[0] = 0.2;
+  c.domain_max[2] = 0.1;
+  c.periodic[0] = 1;
+  const CellGrid g = make_cell_grid(c);
+  EXPECT_NEAR(g.cs[0] * g.n[0], 0.2, 1e-6);
+  double3v x{0.2 + 0.01, 0, 0.05};
+  bool out;
+  g.locate(x, out);
+  EXPECT_FALSE(out);
+  EXPECT_NEAR(x.x, 0.01, 1e-12);  // wrapped into the period
+}
