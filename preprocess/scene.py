@@ -504,7 +504,10 @@ class Scene:
                     g, self._lattice(), o["layers"], o["direction"], self.domain
                 )
                 on_lat = True
-            if o["direction"] == "inward":
+            b = g.bounds(dim)
+            half_space = b is None or not np.all(np.isfinite(np.concatenate(b)))
+            # A half-space (plane, DEM bed: solid without end) is never too thin.
+            if o["direction"] == "inward" and not half_space:
                 depth = None
                 if g.min_feature(dim) is None:
                     lo, hi = self._region(g)

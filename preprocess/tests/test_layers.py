@@ -112,3 +112,16 @@ def test_layers_of_two_walls_meeting_do_not_duplicate():
     p = s.build()
     keys = np.round(p.position / DP, 6)
     assert len(np.unique(keys, axis=0)) == len(p)
+
+
+def test_plane_floor_layers_cover_the_domain_width():
+    """A floor (solid below z = 0, cut to the domain): 3 inward layers of domain-width /
+    dp particles each, at -dp/2, -3dp/2, -5dp/2, normals straight up."""
+    from hydrosph.preprocess import Plane
+
+    s = Scene(2, DP, ((0.0, 0.0, -0.1), (1.0, 0.0, 0.5)))
+    s.boundary(Plane((0, 0, 0), (0, 0, 1), name="floor"), layers=3, direction="inward")
+    p = s.build()
+    assert len(p) == 3 * round(1.0 / DP)
+    assert np.allclose(np.unique(np.round(p.position[:, 2], 12)), [-2.5 * DP, -1.5 * DP, -0.5 * DP])
+    assert np.allclose(p.normal, (0, 0, 1))
