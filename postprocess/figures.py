@@ -137,23 +137,27 @@ def velocity_field_figure(
 
 
 def convergence_figure(
-    dp: Sequence[float],
-    error: Sequence[float],
+    fits: Mapping[str, Mapping[str, Sequence[float] | float]],
     *,
-    order: float | None = None,
-    constant: float | None = None,
     error_label: str = "error",
     title: str = "",
     path: str | os.PathLike | None = None,
 ) -> Figure:
-    """Error against particle spacing on log axes, with the fitted ``C dp^p`` line."""
-    fig, (ax,) = _new(figsize=(5.5, 4.0))
-    dp = np.asarray(dp, float)
-    error = np.asarray(error, float)
-    ax.loglog(dp, error, "o", label="runs")
-    if order is not None and constant is not None:
-        xs = np.geomspace(dp.min(), dp.max(), 50)
-        ax.loglog(xs, constant * xs**order, "--", label=f"fit: order p = {order:.2f}")
+    """Error against particle spacing on log axes, one series per group of runs.
+
+    ``fits`` maps a label to ``{"dp": [...], "error": [...]}`` and, optionally, the fitted
+    ``order`` p and ``constant`` C of ``e = C dp^p`` (validation.metrics.observed_order),
+    drawn as a dashed line of the series' colour."""
+    fig, (ax,) = _new(figsize=(6.0, 4.2))
+    for i, (label, f) in enumerate(fits.items()):
+        dp = np.asarray(f["dp"], float)
+        error = np.asarray(f["error"], float)
+        colour = f"C{i % 10}"
+        ax.loglog(dp, error, "o", color=colour, label=label)
+        if f.get("order") is not None and f.get("constant") is not None:
+            xs = np.geomspace(dp.min(), dp.max(), 50)
+            ax.loglog(xs, f["constant"] * xs ** f["order"], "--", color=colour,
+                      label=f"fit: p = {f['order']:.2f}")  # fmt: skip
     ax.set_xlabel("particle spacing dp [m]")
     ax.set_ylabel(error_label)
     ax.set_title(title)

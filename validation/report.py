@@ -433,29 +433,43 @@ def _page(
         parts.append('<p class="meta">No run used a GPU, so GPU-hours are not plotted.</p>')
     parts.append("</section>")
 
-    # convergence
+    # convergence: one fit per group of runs that differ only in dp (a sweep over dp and
+    # c0 has one convergence line per c0; mixing them would fit the c0 effect as well)
     parts.append('<section id="convergence"><h2>Convergence</h2>')
-    dps = [r["params"].get(dp_param) for r in ok]
-    have = [(float(d), e) for d, e in zip(dps, err, strict=True) if d is not None]
-    if len({d for d, _ in have}) >= 2 and all(e > 0 for _, e in have):
-        fit = observed_order([d for d, _ in have], [e for _, e in have])
+    groups: dict[str, list[tuple[float, float]]] = {}
+    for r, e in zip(ok, err, strict=True):
+        d = r["params"].get(dp_param)
+        if d is None:
+            continue
+        others = {k: v for k, v in sorted(r["params"].items()) if k != dp_param}
+        label = ", ".join(f"{k}={_fmt(v)}" for k, v in others.items()) or "all runs"
+        groups.setdefault(label, []).append((float(d), float(e)))
+    fits = {}
+    for label, pts in groups.items():
+        if len({d for d, _ in pts}) >= 2 and all(e > 0 for _, e in pts):
+            dp_, e_ = zip(*pts, strict=True)
+            fits[label] = {"dp": dp_, "error": e_, **observed_order(dp_, e_)}
+    if fits:
         figures.convergence_figure(
-            [d for d, _ in have], [e for _, e in have], order=fit["order"],
-            constant=fit["constant"], error_label=f"{err_name} {err_metric}",
-            title=f"{study}: convergence", path=figdir / "convergence.png",
+            fits, error_label=f"{err_name} {err_metric}", title=f"{study}: convergence",
+            path=figdir / "convergence.png",
         )  # fmt: skip
         parts += [
-            _figure(
-                "convergence.png", f"{err_name} {err_metric} against {dp_param}, fitted order"
-            ),  # fmt: skip
-            f"<p>Observed order p = {fit['order']:.3g} (least-squares fit of "
-            f"log e = log C + p log dp over {len(have)} runs, R² = {fit['r2']:.3g}).</p>",
+            _figure("convergence.png", f"{err_name} {err_metric} against {dp_param}, fitted order"),
+            "<p>Observed order p from a least-squares fit of log e = log C + p log dp over "
+            f"the runs that differ only in <code>{html.escape(dp_param)}</code>:</p>",
+            _table(
+                ["runs with", "runs", "order p", "C", "R²"],
+                [[k, len(f["dp"]), f["order"], f["constant"], f["r2"]] for k, f in fits.items()],
+                "convergence",
+            ),
         ]
     else:
+        have = {k: sorted({d for d, _ in v}) for k, v in groups.items()}
         parts.append(
-            f"<p>No convergence plot: it needs ok runs at two or more values of parameter "
-            f"<code>{html.escape(dp_param)}</code> with positive error; this study has "
-            f"{sorted({d for d, _ in have})}.</p>"
+            f"<p>No convergence plot: it needs two or more ok runs that differ only in "
+            f"parameter <code>{html.escape(dp_param)}</code>, with positive error; this "
+            f"study has {html.escape(str(have))}.</p>"
         )
     parts.append("</section>")
 

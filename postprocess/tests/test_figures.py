@@ -17,12 +17,13 @@ def test_all_figures(tmp_path):
         "v": np.r_[0, 1, 1.0],
     }
     figures.velocity_field_figure(grid, grid, path=tmp_path / "vf.png")
-    figures.convergence_figure([0.02, 0.01], [0.4, 0.1], order=2.0, constant=1000.0,
-                               path=tmp_path / "cv.png")  # fmt: skip
+    fits = {"c0=10": {"dp": [0.02, 0.01], "error": [0.4, 0.1], "order": 2.0, "constant": 1e3},
+            "c0=20": {"dp": [0.02, 0.01], "error": [0.3, 0.2]}}  # fmt: skip
+    figures.convergence_figure(fits, path=tmp_path / "cv.png")
     cost = {"wall time [s]": [1, 2, 3]}
     front = {"wall time [s]": [True, True, False]}
     figures.speed_error_figure(cost, [0.3, 0.1, 0.2], front, path=tmp_path / "se.png")
-    for name, width in (("ts", 7.0), ("vf", 11.0), ("cv", 5.5), ("se", 5.0)):
+    for name, width in (("ts", 7.0), ("vf", 11.0), ("cv", 6.0), ("se", 5.0)):
         img = imread(tmp_path / f"{name}.png")
         assert img.shape[1] == round(width * figures.DPI)
     assert not list(tmp_path.glob("*.part*"))

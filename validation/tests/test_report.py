@@ -65,13 +65,13 @@ def test_page_has_every_figure_and_table(report):
     assert set(page.imgs) == figs
     for src in figs:
         assert (report.parent / src).stat().st_size > 5000, src
-    assert page.tables == ["lab", "runs", "metrics", "metrics", "provenance"]
+    assert page.tables == ["lab", "runs", "metrics", "metrics", "convergence", "provenance"]
     assert page.sections == [
         "case", "runs", "comparisons", "velocity-field", "speed-error", "convergence", "provenance",
     ]  # fmt: skip
     assert "Koshizuka, Oka (1996)" in page.text and "Lobovsky" in page.text
     assert "r-dp0025" in page.text and "blow-up" in page.text  # the failed run, with why
-    assert "Observed order p =" in page.text
+    assert "Observed order p" in page.text
     assert "v0.1.0-synthetic" in page.text and "NVIDIA H100" in page.text
     assert not list(report.parent.parent.glob(".dambreak.part-*"))
 
@@ -151,3 +151,14 @@ def test_speed_of_each_run_is_in_the_summary(report):
     rows = list(csv.DictReader(open(report.parent / "summary.csv")))
     # write_synthetic_results records 1e6 particle-steps per second
     assert [r["particle_steps_per_second"] for r in rows] == ["1000000.0"] * 3 + [""]
+
+
+def test_convergence_is_fitted_per_group_of_other_parameters(runs, tmp_path):
+    # the same three dp at two c0 factors: two lines, each of three runs
+    twice = [r for r in runs if r["status"] == "ok"]
+    twice += [dict(r, run_id=r["run_id"] + "-c20", params=dict(r["params"], c0_factor=20))
+              for r in twice]  # fmt: skip
+    index = build_report("dambreak", twice, tmp_path / "r", lab_spec={"comparisons": [FRONT]})
+    page = parse(index)
+    assert page.tables[-2] == "convergence"
+    assert "c0_factor=10" in page.text and "c0_factor=20" in page.text
