@@ -26,7 +26,9 @@ endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+# SHA-256 of the case file (provenance, restart check) through OpenSSL's libcrypto; where
+# its headers are missing (seen on some GPU images) a labelled FNV-1a digest stands in.
+find_package(OpenSSL COMPONENTS Crypto)
 
 # Code version for provenance (results.h5 attribute code_version).
 execute_process(COMMAND git describe --always --dirty --tags
@@ -57,7 +59,13 @@ else()
   target_sources(hydrosph_core PRIVATE src/solver/solver_nocuda.cpp)
 endif()
 target_include_directories(hydrosph_core PUBLIC include src ${HDF5_INCLUDE_DIRS})
-target_link_libraries(hydrosph_core PUBLIC OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES} OpenSSL::Crypto)
+target_link_libraries(hydrosph_core PUBLIC OpenMP::OpenMP_CXX ${HDF5_C_LIBRARIES})
+if(OpenSSL_FOUND)
+  target_link_libraries(hydrosph_core PUBLIC OpenSSL::Crypto)
+  target_compile_definitions(hydrosph_core PRIVATE HYDROSPH_WITH_OPENSSL=1)
+else()
+  message(WARNING "OpenSSL not found: case digests are FNV-1a (labelled 'fnv1a64:') instead of SHA-256")
+endif()
 target_compile_options(hydrosph_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wno-unused-parameter>)
 
 add_executable(hydrosph-solve src/main.cpp)

@@ -90,6 +90,7 @@ struct RunOptions {
 struct RunSummary {
   long long steps = 0, particles = 0, force_evaluations = 0;
   double sim_time = 0, wall_time = 0;
+  double step_wall_time = 0;  // inside Solver::step only: no I/O, no set-up
   size_t peak_bytes = 0;
 };
 

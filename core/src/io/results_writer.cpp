@@ -244,8 +244,12 @@ void ResultsWriter::finish(const RunSummary& r) {
   h5::write_attr(f, "status", std::string("complete"));
   h5::write_attr(f, "steps", r.steps);
   h5::write_attr(f, "wall_time", r.wall_time);
-  const double ps = r.wall_time > 0 ? double(r.particles) * double(r.steps) / r.wall_time : 0;
-  const double fe = r.wall_time > 0 ? double(r.particles) * double(r.force_evaluations) / r.wall_time : 0;
+  // Rates over the time spent stepping (set-up, output and probes' host work excluded).
+  const double tw = r.step_wall_time;
+  const double ps = tw > 0 ? double(r.particles) * double(r.steps) / tw : 0;
+  const double fe = tw > 0 ? double(r.particles) * double(r.force_evaluations) / tw : 0;
+  h5::write_attr(f, "step_wall_time", tw);
+  h5::write_attr(f, "simulated_time", r.sim_time);
   h5::write_attr(f, "particle_steps_per_second", ps);
   h5::write_attr(f, "force_evaluations_per_second", fe);
   h5::write_attr(f, "peak_device_bytes", (long long)r.peak_bytes);

@@ -1,7 +1,10 @@
 #include "io/sha256.h"
 
+#if defined(HYDROSPH_WITH_OPENSSL)
 #include <openssl/evp.h>
+#endif
 
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -12,6 +15,16 @@ namespace hydrosph {
 std::string sha256_file(const std::string& path) {
   std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), std::fclose);
   if (!f) throw std::runtime_error("cannot read " + path);
+#if !defined(HYDROSPH_WITH_OPENSSL)
+  // Built without OpenSSL: a 64-bit FNV-1a digest, labelled so that nobody takes it for
+  // SHA-256 (enough to tell cases apart for the restart check; not cryptographic).
+  uint64_t hsh = 1469598103934665603ull;
+  int ch;
+  while ((ch = std::fgetc(f.get())) != EOF) hsh = (hsh ^ uint64_t(ch)) * 1099511628211ull;
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "fnv1a64:%016llx", (unsigned long long)hsh);
+  return buf;
+#else
   std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
   EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
   std::vector<unsigned char> buf(1 << 20);
@@ -28,6 +41,7 @@ std::string sha256_file(const std::string& path) {
     out += hex[md[i] & 15];
   }
   return out;
+#endif
 }
 
 }  // namespace hydrosph

@@ -1,0 +1,103 @@
+"""SPHERIC Test 2 dam break (Kleefsman et al. 2005) as a benchmark case.h5, numpy + h5py only
+(it runs on the GPU machine, where the preprocess stack is not installed).
+
+Geometry from ../shared/reference/scenes.md: tank 3.22 x 1.0 x 1.0 m, water column
+x in [1.992, 3.22] 0.55 m deep, box 0.161 x 0.403 x 0.161 m at x in [0.6635, 0.8245]
+centred in y. Settings of the benchmark (issue "Core solver", Benchmark): DBC with 3 layers,
+Wendland C2, h = 1.3 dp, artificial viscosity 0.01, Fourtakas density diffusion 0.1,
+c0 = 20 sqrt(g 0.55), CFL 0.2, symplectic integrator.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import h5py
+import numpy as np
+
+G = 9.81
+TANK = (3.22, 1.0, 1.0)
+COLUMN_X0, DEPTH = 1.992, 0.55
+BOX_LO, BOX_HI = (0.6635, 0.2985, 0.0), (0.8245, 0.7015, 0.161)
+
+
+def _axis(lo, hi, dp):
+    return np.arange(lo + dp / 2, hi - dp / 4, dp)
+
+
+def build(dp: float, layers: int = 3):
+    # fluid: lattice in the column, minus the box (the box lies outside the column anyway)
+    xs, ys, zs = _axis(COLUMN_X0, TANK[0], dp), _axis(0, TANK[1], dp), _axis(0, DEPTH, dp)
+    fx, fy, fz = np.meshgrid(xs, ys, zs, indexing="ij")
+    fluid = np.stack([fx.ravel(), fy.ravel(), fz.ravel()], 1)
+    # walls: `layers` layers outside the tank (bed and four sides; open roof)
+    pad = layers * dp
+    bx = _axis(-pad, TANK[0] + pad, dp)
+    by = _axis(-pad, TANK[1] + pad, dp)
+    bz = _axis(-pad, TANK[2], dp)
+    wx, wy, wz = np.meshgrid(bx, by, bz, indexing="ij")
+    w = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], 1)
+    inside = (w[:, 0] > 0) & (w[:, 0] < TANK[0]) & (w[:, 1] > 0) & (w[:, 1] < TANK[1]) & (w[:, 2] > 0)
+    walls = w[~inside]
+    # the box: boundary particles filling it (it is thinner than 2 x 3 layers in places)
+    kx, ky, kz = (_axis(BOX_LO[a], BOX_HI[a], dp) for a in range(3))
+    bxg, byg, bzg = np.meshgrid(kx, ky, kz, indexing="ij")
+    box = np.stack([bxg.ravel(), byg.ravel(), bzg.ravel()], 1)
+    return fluid, np.concatenate([walls, box])
+
+
+def write(path: str, dp: float, t_end: float = 6.0, output_interval: float = 0.0):
+    fluid, bound = build(dp)
+    rho0, c0 = 1000.0, 20 * np.sqrt(G * DEPTH)
+    b = c0**2 * rho0 / 7
+    # fluid starts at its hydrostatic density (the boundary at rho0: the DBC convention)
+    rho_f = rho0 * (1 + rho0 * G * (DEPTH - fluid[:, 2]) / b) ** (1 / 7)
+    n = len(fluid) + len(bound)
+    with h5py.File(path, "w") as f:
+        f.attrs["schema"] = "hydrosph-case"
+        f.attrs["schema_version"] = 1
+        f.attrs["title"] = f"SPHERIC Test 2 dam break, dp = {dp} m (benchmark)"
+        p = f.create_group("particles")
+        p["position"] = np.concatenate([fluid, bound])
+        p["velocity"] = np.zeros((n, 3))
+        p["density"] = np.concatenate([rho_f, np.full(len(bound), rho0)])
+        p["mass"] = np.full(n, rho0 * dp**3)
+        p["kind"] = np.concatenate([np.zeros(len(fluid), np.uint8), np.ones(len(bound), np.uint8)])
+        p["group"] = np.zeros(n, np.int32)
+        c = f.create_group("config")
+        m = 4 * dp
+        for k, v in dict(
+            dimension=3,
+            dp=dp,
+            h=1.3 * dp,
+            kernel="wendland_c2",
+            rho0=rho0,
+            c0=c0,
+            gamma=7.0,
+            gravity=[0.0, 0.0, -G],
+            viscosity="artificial",
+            alpha=0.01,
+            density_diffusion="fourtakas2019",
+            delta=0.1,
+            boundary="dbc",
+            integrator="symplectic",
+            cfl=0.2,
+            t_end=t_end,
+            output_interval=output_interval,
+            probe_interval=0.01,
+            domain_min=[-m, -m, -m],
+            domain_max=[TANK[0] + m, TANK[1] + m, TANK[2] + 0.5],
+            derivation="c0 = 20 sqrt(g 0.55); h = 1.3 dp; mass = rho0 dp^3",
+        ).items():
+            c.attrs[k] = v
+    return n, len(fluid)
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("out")
+    ap.add_argument("--dp", type=float, default=0.01)
+    ap.add_argument("--t-end", type=float, default=6.0)
+    a = ap.parse_args()
+    n, nf = write(a.out, a.dp, a.t_end)
+    print(f"{a.out}: {n} particles ({nf} fluid) at dp = {a.dp}")
