@@ -60,6 +60,11 @@ profiles:
     backend: cpu
   full:
     physics: {dp: 0.01}
+  cluster:              # two runs that each ask for a GPU (Slurm test)
+    backend: auto
+    sweep:
+      grid:
+        physics.dp: [0.02, 0.01]
   pair:                 # two runs: keeps the engine tests short
     backend: cpu
     sweep:
@@ -148,13 +153,31 @@ if log:
 '''
 
 
+def stamps(runs: Path) -> dict[str, str]:
+    return {p.name: p.read_text() for p in (runs / ".stamps").iterdir()}
+
+
+def skip_if_code_changed(runs: Path, before: dict[str, str]) -> None:
+    """Another engineer's edit of a stage's package between two invocations rightly
+    redoes every run; the "redo only what changed" check is then void, not failed."""
+    changed = [k for k, v in stamps(runs).items() if before.get(k) != v]
+    if changed:
+        _pytest_skip(f"code of {changed} changed while the test ran: every run was redone")
+
+
+def _pytest_skip(reason: str):
+    import pytest  # noqa: PLC0415
+
+    pytest.skip(reason)
+
+
 def make_study(root: Path, name: str = "enginetest", **replace) -> Path:
     """Create ``root/<name>/`` with study.yaml and scene.py; return the studies folder."""
     d = root / name
     d.mkdir(parents=True, exist_ok=True)
     text = STUDY_YAML
     for old, new in replace.items():
-        text = text.replace(old, new)
+        text = text.replace(old, new, 1)  # the first occurrence: the base, not a profile
     (d / "study.yaml").write_text(text)
     (d / "scene.py").write_text(SCENE_PY)
     return root

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from .fakes import env_for, make_solver, make_study
+from .fakes import env_for, make_solver, make_study, skip_if_code_changed, stamps
 
 pytestmark = pytest.mark.skipif(
     subprocess.run([sys.executable, "-c", "import snakemake"], capture_output=True).returncode,
@@ -39,18 +39,6 @@ def hydrosph(env, *args, timeout=240, **kw):
         timeout=timeout,
         **kw,
     )
-
-
-def stamps(runs: Path) -> dict[str, str]:
-    return {p.name: p.read_text() for p in (runs / ".stamps").iterdir()}
-
-
-def skip_if_code_changed(runs: Path, before: dict[str, str]) -> None:
-    """Another engineer's edit of a stage's package between two invocations rightly
-    redoes every run; the "redo only what changed" check is then void, not failed."""
-    changed = [k for k, v in stamps(runs).items() if before.get(k) != v]
-    if changed:
-        pytest.skip(f"code of {changed} changed while the test ran: every run was redone")
 
 
 def solver_calls(tmp: Path) -> list[list[str]]:

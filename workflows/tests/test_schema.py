@@ -140,7 +140,7 @@ def test_duplicate_key_is_refused(studies):
 def test_missing_lab_file_and_scene(studies):
     msg = refused(
         studies,
-        **{"probes:": "lab_data:\n  files:\n    lab: data:nowhere/none.dat\nprobes:"},
+        **{"lab_data:\n": "lab_data:\n  files:\n    lab: data:nowhere/none.dat\n"},
     )
     line = line_of(studies, "lab: data:nowhere")
     assert f"study.yaml:{line}: lab_data.files.lab:" in msg and "none.dat not found" in msg
@@ -150,14 +150,13 @@ def test_missing_lab_file_and_scene(studies):
 
 
 def test_comparison_with_unknown_probe_or_lab_sensor(studies):
-    comp = (
-        "lab_data:\n  comparisons:\n"
-        "    - {name: a, sim: {quantity: level, probe: nope}, "
-        "lab: {dataset: spheric2, variable: water_height, select: {gauge: H9}}}\nprobes:"
-    )
-    msg = refused(studies, **{"probes:": comp})
-    line = line_of(studies, "name: a")
-    assert f"study.yaml:{line}: lab_data.comparisons[0] (a): probe 'nope' is not among" in msg
+    msg = refused(
+        studies,
+        **{"sim: {quantity: level, probe: g1}": "sim: {quantity: level, probe: nope}",
+           "select: {gauge: H2}": "select: {gauge: H9}"},
+    )  # fmt: skip
+    line = line_of(studies, "- name: g1")
+    assert f"study.yaml:{line}: lab_data.comparisons[0] (g1): probe 'nope' is not among" in msg
     assert "H9" in msg and "spheric2" in msg
 
 
