@@ -78,6 +78,15 @@ def _vec3(v, what, owner="Scene"):
     return a
 
 
+def _first_of_coincident(pos: np.ndarray, tol: float) -> np.ndarray:
+    """Mask keeping the first of each group of points closer than ``tol``."""
+    pairs = cKDTree(pos).query_pairs(tol, output_type="ndarray")
+    keep = np.ones(len(pos), dtype=bool)
+    if len(pairs):
+        keep[np.max(pairs, axis=1)] = False
+    return keep
+
+
 class _Occupancy:
     """Which cubic-lattice sites of the domain hold a particle: a boolean table, O(1) per
     query, no sorting (a 50 M-particle scene's domain is ~1e8 sites, 100 MB)."""
@@ -524,6 +533,11 @@ class Scene:
                     g.name,
                 )
             self._check_domain(pos, "boundary", g)
+            if not on_lat:
+                # Lattice sites are distinct by construction; user point clouds may repeat
+                # points, which formats.md forbids (closer than 1e-6 dp).
+                keep = _first_of_coincident(pos, 1e-6 * dp)
+                pos, nrm = pos[keep], nrm[keep]
             if bnd:
                 keep = ~self._near(pos, on_lat, bnd, radius, occ_b)
                 pos, nrm = pos[keep], nrm[keep]

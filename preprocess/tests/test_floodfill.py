@@ -85,3 +85,11 @@ def test_hull_from_xyz_file_with_layers(tmp_path):
     assert len(b) == 3 * len(pts)
     assert np.isclose(np.linalg.norm(b, axis=1).min(), 0.3 - 2 * DP)
     assert np.all(p.group[p.kind == 1] == 2)
+
+
+def test_repeated_hull_points_do_not_make_coincident_particles():
+    pts, nrm = fibonacci_hull(np.zeros(3), 0.3, DP)
+    hull = PointCloud(points=np.vstack([pts, pts[:10]]), normals=np.vstack([nrm, nrm[:10]]))
+    s = Scene(3, DP, ((-0.5, -0.5, -0.5), (0.5, 0.5, 0.5)))
+    s.boundary(hull, layers=2, direction="inward")
+    assert len(s.build()) == 2 * len(pts)

@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from hydrosph.preprocess import Mesh, PreprocessError, Scene, inside_mesh
 from hydrosph.preprocess.inside import merge_vertices
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from .conftest import box_mesh, icosphere_mesh
 
@@ -107,7 +109,7 @@ def _tilted_block(dp, n):
     return v, np.array(f), top
 
 
-@pytest.mark.parametrize("fmt", ["stl", "ply", "obj"])
+@pytest.mark.parametrize("fmt", ["stl", "ply", "obj", "vtk", "vtu"])
 def test_real_file_with_exact_vertex_hits(tmp_path, fmt):
     """Written with meshio (STL: every triangle with its own vertex copies, float32) and
     read back through Mesh(path); dp = 1/8 is exact in float32, so the rays still hit the
@@ -191,3 +193,25 @@ def test_mesh_boundary_layers_and_fill():
     key = lambda a: np.round(a / dp, 6)  # noqa: E731
     assert np.array_equal(np.unique(key(p.position[b]), axis=0), np.unique(key(expect), axis=0))
     assert np.allclose(p.normal[b], -box.normals(p.position[b], 3, dp), atol=1e-6)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(5, 60))
+def test_random_convex_hulls_with_rays_through_their_vertices(seed, n):
+    """Property: for the convex hull of random points (faces as scipy orders them, no
+    consistent orientation) parity agrees with the hull's half-space test, including on
+    columns through the hull's own vertices, away from the surface (1e-9)."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(seed)
+    pts = rng.normal(size=(n, 3))
+    hull = ConvexHull(pts)
+    v, f = pts, hull.simplices
+    q = rng.uniform(-2.5, 2.5, size=(2000, 3))
+    cols = pts[hull.vertices][rng.integers(0, len(hull.vertices), 500)]
+    q = np.vstack([q, np.column_stack([cols[:, :2], rng.uniform(-2.5, 2.5, 500)])])
+    plane = q @ hull.equations[:, :3].T + hull.equations[:, 3]
+    expect = np.all(plane < 0, axis=1)
+    far = np.min(np.abs(plane), axis=1) > 1e-9
+    got = inside_mesh(v, f, q)
+    assert np.array_equal(got[far], expect[far])
