@@ -486,6 +486,37 @@ class Scene:
                 geom.name,
             )
 
+    def _check_mesh_thin_parts(self, mesh: Mesh, pos: np.ndarray, layers: int):
+        """Local thin-feature check of a mesh's inward layers.
+
+        Under a surface patch of a body at least n dp thick there is a particle of the
+        deepest layer (depth > (n - 1) dp) within n dp straight below, or within
+        sqrt(3) n dp at a right-angled corner. Surface samples with none within that
+        radius lie on a part thinner than the layers need; it is an error when they cover
+        more than n x n lattice cells (sharper wedge edges and small tips are tolerated:
+        they hold fewer layers, as in any particle wall)."""
+        dp = self.dp
+        depth = -mesh.layer_distance(pos, 3, dp)
+        deep = pos[depth > (layers - 1) * dp]
+        tree, _ = mesh._samples(0.5 * dp)
+        samples = tree.data
+        radius = np.sqrt(3.0) * layers * dp * 1.01
+        if len(deep):
+            d, _ = cKDTree(deep).query(samples, k=1, distance_upper_bound=radius, workers=-1)
+            thin = samples[~np.isfinite(d)]
+        else:
+            thin = samples
+        cells = np.unique(np.floor(thin / dp).astype(np.int64), axis=0) if len(thin) else thin
+        if len(cells) > layers * layers:
+            raise PreprocessError(
+                f"has a part thinner than {layers} inward boundary layers need ({layers} dp = "
+                f"{layers * dp:.4g} m): about {len(cells) * dp * dp:.3g} m^2 of its surface "
+                f"between {tuple(np.round(thin.min(axis=0), 4))} and "
+                f"{tuple(np.round(thin.max(axis=0), 4))} m; use direction='outward', fewer "
+                "layers or a smaller dp",
+                mesh.name,
+            )
+
     def build(self) -> Particles:
         """Build (or return the cached) particles; raises PreprocessError on bad input."""
         if self._built is not None:
@@ -527,6 +558,8 @@ class Scene:
                             deepest = max(deepest, float(-d[d < 0].min()))
                     depth = deepest
                 self._check_thickness(op, depth)
+                if isinstance(g, Mesh) and len(pos):
+                    self._check_mesh_thin_parts(g, pos, o["layers"])
             if len(pos) == 0:
                 raise PreprocessError(
                     "boundary produced no particles (is it thinner than dp or outside the domain?)",

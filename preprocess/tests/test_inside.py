@@ -215,3 +215,29 @@ def test_random_convex_hulls_with_rays_through_their_vertices(seed, n):
     far = np.min(np.abs(plane), axis=1) > 1e-9
     got = inside_mesh(v, f, q)
     assert np.array_equal(got[far], expect[far])
+
+
+def _merge(*meshes):
+    vs, fs, off = [], [], 0
+    for v, f in meshes:
+        vs.append(v)
+        fs.append(f + off)
+        off += len(v)
+    return np.vstack(vs), np.vstack(fs)
+
+
+def test_thin_part_of_a_thick_mesh_is_found():
+    """A thick block carrying a thin fin (two watertight shells in one file, as exported
+    assemblies often are): the fin is 0.04 m = 2 dp thick, 3 inward layers need 3 dp."""
+    dp = 0.02
+    block = box_mesh((0, 0, 0), (0.4, 0.4, 0.4))
+    fin = box_mesh((0.1, 0.18, 0.4), (0.3, 0.22, 0.8))
+    v, f = _merge(block, fin)
+    s = Scene(3, dp, ((-0.1, -0.1, -0.1), (0.5, 0.5, 0.9)))
+    s.boundary(Mesh(vertices=v, faces=f, name="pier"), layers=3, direction="inward")
+    with pytest.raises(PreprocessError, match=r"pier: has a part thinner than 3 inward"):
+        s.build()
+    # The block alone (corners included) passes.
+    s = Scene(3, dp, ((-0.1, -0.1, -0.1), (0.5, 0.5, 0.9)))
+    s.boundary(Mesh(vertices=block[0], faces=block[1], name="block"), layers=3, direction="inward")
+    s.build()
