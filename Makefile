@@ -32,7 +32,12 @@ help:
 # ---------------------------------------------------------------- setup
 build/.system-deps: tools/install-system-deps.sh
 	@mkdir -p build
-	tools/install-system-deps.sh $(if $(filter test,$(MAKECMDGOALS)),--test)
+	tools/install-system-deps.sh
+	@touch $@
+
+# Test-only system packages (a real single-node Slurm, headless Chromium).
+build/.test-deps: tools/install-system-deps.sh build/.system-deps
+	tools/install-system-deps.sh --test
 	@touch $@
 
 system-deps: build/.system-deps
@@ -64,16 +69,20 @@ core-cuda: $(BUILD_CUDA)/CMakeCache.txt
 setup: system-deps venv core
 
 # ---------------------------------------------------------------- tests
+# ctest runs the CPU backend's unit tests; the CUDA backend is compiled and linked
+# wherever nvcc exists (its tests run on the GPU machine: bench/gpu_check.sh).
 test-core: core
 	cd $(BUILD_CPU) && ctest --output-on-failure -j $(JOBS)
 ifeq ($(HAVE_NVCC),yes)
 	$(MAKE) core-cuda
 endif
 
+# pytest: physics tests of the solver (core/tests), preprocess, postprocess, validation,
+# workflows and studies. One solver at a time: each uses all cores through OpenMP.
 test-python: venv core
 	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(PY) -m pytest -q
 
-test: system-deps
+test: build/.test-deps
 	$(MAKE) test-core
 	$(MAKE) test-python
 

@@ -31,3 +31,13 @@ HYDROSPH_SOLVER=$PWD/build/cuda/hydrosph-solve PYTHONDONTWRITEBYTECODE=1 \
 echo "== benchmark"
 python3 bench/run.py --solver build/cuda/hydrosph-solve --backend cuda --cases "$cases" \
   --steps "$steps" --work /tmp/hydrosph-bench --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
+if [ "${3:-}" = "profile" ]; then
+  echo "== profile of the force kernel (Nsight Compute), 1 M particles"
+  mkdir -p /tmp/hydrosph-prof
+  ncu --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
+    --section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy \
+    --section LaunchStats --section ComputeWorkloadAnalysis --section WarpStateStats \
+    build/cuda/hydrosph-solve /tmp/hydrosph-bench/spheric2_1M.h5 -o /tmp/hydrosph-prof/results.h5 \
+    --backend cuda --max-steps 15 --quiet >"$out/ncu.txt" 2>&1
+  grep -E "Duration|Throughput|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit|Mem Busy|Max Bandwidth|Issue Slots|Stall|Block Size|Warp Cycles" "$out/ncu.txt" | head -40
+fi

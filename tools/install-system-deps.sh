@@ -3,7 +3,7 @@
 # Idempotent: packages already present are skipped, so `make test` stays fast on a
 # machine that has them. Needs root (as on the project's machines and in CI).
 set -euo pipefail
-pkgs=(libhdf5-dev hdf5-tools libopenmpi-dev openmpi-bin pkg-config)
+pkgs=(cmake g++ libhdf5-dev hdf5-tools libopenmpi-dev openmpi-bin libssl-dev libgtest-dev pkg-config python3-venv)
 # Test-only packages: a real single-node Slurm (workflows tests) and Chromium (report check).
 if [[ "${1:-}" == "--test" ]]; then
   pkgs+=(slurm-wlm munge chromium)

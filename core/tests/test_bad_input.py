@@ -101,3 +101,20 @@ def test_blow_up_is_reported_and_results_kept_as_failed(solver, tmp_path):
     assert "blow-up at t =" in r.stderr and "particle: id 0" in r.stderr
     assert not (out / "results.h5").exists()
     assert (out / "results.h5.failed").exists()
+
+
+def test_memory_estimate_is_checked_before_allocating(solver, tmp_path):
+    import os
+    import subprocess
+
+    case = _case(tmp_path)
+    env = dict(os.environ, HYDROSPH_MEMORY_LIMIT_MB="1")
+    r = subprocess.run(
+        [str(solver), str(case), "-o", str(tmp_path / "out" / "results.h5"), "--quiet"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert r.returncode == 4, r.stderr
+    assert "the case needs about" in r.stderr and "MiB" in r.stderr
+    assert not (tmp_path / "out" / "results.h5").exists()

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "hydrosph/solver.h"
@@ -65,7 +66,11 @@ class SolverImpl final : public Solver {
     phys_ = PhysicsParams::from(cfg_);
     n_ = uint32_t(c.particles.size());
     const size_t need = estimate_device_bytes(c);
-    const size_t avail = B::free_memory();
+    size_t avail = B::free_memory();
+    // HYDROSPH_MEMORY_LIMIT_MB caps what the solver may take (a GPU shared with others, and
+    // the tests of this check).
+    if (const char* lim = std::getenv("HYDROSPH_MEMORY_LIMIT_MB"))
+      avail = std::min(avail, size_t(std::strtod(lim, nullptr) * 1024.0 * 1024.0));
     if (need > avail) {
       std::ostringstream m;
       m << "the case needs about " << need / (1024.0 * 1024.0) << " MiB of " << B::name
