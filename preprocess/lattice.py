@@ -161,16 +161,14 @@ class Lattice:
         n = np.array([x[1] - x[0] + 1 for x in r])
 
         def index(points):
-            ijk = (
-                np.rint((points[:, list(axes)] - self.origin[list(axes)]) / self.dp - 0.5).astype(
-                    np.int64
-                )
-                - i0
-            )
-            ijk = np.clip(ijk, 0, n - 1)
-            out = ijk[:, 0]
-            for k in range(1, len(axes)):
-                out = out * n[k] + ijk[:, k]
+            # One axis at a time: no (N, 3) temporaries for 50 M-particle scenes.
+            out = np.zeros(len(points), dtype=np.int64)
+            for k, ax in enumerate(axes):
+                f = (points[:, ax] - self.origin[ax]) / self.dp - (0.5 + i0[k])
+                i = np.rint(f, out=f).astype(np.int64)
+                np.clip(i, 0, n[k] - 1, out=i)
+                out *= n[k]
+                out += i
             return out
 
         return index, int(np.prod(n))

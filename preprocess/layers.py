@@ -68,12 +68,25 @@ def lattice_layers(
             return geom.layer_distance(p, dim, dp)
 
         out_p = list(lattice.select(lo, hi, value, a, b, keep, chunk=chunk))
-    near = getattr(geom, "near_surface", None)
-    for pts in [] if geom._exact_sdf else lattice.sites(lo, hi, chunk):
-        if near is not None:
-            pts = pts[near(pts, dp, thick)]
-            if len(pts) == 0:
-                continue
+    if geom._exact_sdf:
+        candidates = []
+    elif hasattr(geom, "sample_distance"):
+        # Meshes: only sites near the surface samples need the exact distance; blocks far
+        # from every sample are skipped without touching their sites.
+        bound = thick + dp
+
+        def near(p):
+            # Queried up to bound plus a block's half-diagonal (Lattice.select, 4 sites a
+            # side: < 4 dp), so that a block centre is cut off only when its whole block
+            # may be skipped.
+            return geom.sample_distance(p, dp, bound + 4 * dp)
+
+        candidates = lattice.select(
+            lo, hi, near, -np.inf, bound, lambda v: v <= bound, block=4, chunk=chunk
+        )
+    else:
+        candidates = lattice.sites(lo, hi, chunk)
+    for pts in candidates:
         d = geom.layer_distance(pts, dim, dp)
         if direction == "outward":
             keep = (d > 0) & (d <= thick + tol)

@@ -404,7 +404,9 @@ class Scene:
         lo, hi = self.domain
         axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
         tol = 1e-9 * self.dp
-        out = np.any((pos[:, axes] < lo[axes] - tol) | (pos[:, axes] > hi[axes] + tol), axis=1)
+        out = np.zeros(len(pos), dtype=bool)
+        for ax in axes:
+            out |= (pos[:, ax] < lo[ax] - tol) | (pos[:, ax] > hi[ax] + tol)
         if np.any(out):
             p = pos[out]
             raise PreprocessError(
@@ -724,7 +726,7 @@ class Scene:
         if isinstance(g, PointCloud):
             return g.hull_distance(pts) <= dist
         if isinstance(g, Mesh):
-            near = g.near_surface(pts, self.dp, dist)
+            near = np.isfinite(g.sample_distance(pts, self.dp, dist + self.dp))
             out = np.zeros(len(pts), dtype=bool)
             if np.any(near):
                 d, _, _ = g.closest(pts[near], self.dp)

@@ -161,11 +161,14 @@ class Mesh(Geometry):
         d, _, _ = self.closest(points, dp)
         return np.where(self.contains(points, dim, dp), -d, d)
 
-    def near_surface(self, points, dp, radius):
-        """Cheap pre-selection: points within about ``radius`` of a surface sample."""
+    def sample_distance(self, points, dp, bound=np.inf):
+        """Distance to the nearest surface sample (spacing dp/2): an upper bound of the
+        distance to the surface, exceeding it by less than dp/2, and 1-Lipschitz (a
+        distance to a point set), so ``Lattice.select`` can skip blocks with it. Beyond
+        ``bound`` the value is inf."""
         tree, _ = self._samples(0.5 * dp)
-        d, _ = tree.query(points, k=1, distance_upper_bound=radius + dp, workers=-1)
-        return np.isfinite(d)
+        d, _ = tree.query(points, k=1, distance_upper_bound=bound, workers=-1)
+        return d
 
     def normals(self, points, dim, dp):
         self._check_dim(dim)
