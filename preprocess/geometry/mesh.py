@@ -162,11 +162,11 @@ class Mesh(Geometry):
         return np.where(self.contains(points, dim, dp), -d, d)
 
     def sample_distance(self, points, dp, bound=np.inf):
-        """Distance to the nearest surface sample (spacing dp/2): an upper bound of the
-        distance to the surface, exceeding it by less than dp/2, and 1-Lipschitz (a
-        distance to a point set), so ``Lattice.select`` can skip blocks with it. Beyond
-        ``bound`` the value is inf."""
-        tree, _ = self._samples(0.5 * dp)
+        """Distance to the nearest surface sample (spacing dp): an upper bound of the
+        distance to the surface, exceeding it by at most the samples' covering radius
+        (dp / sqrt(3) on a triangle's grid), and 1-Lipschitz (a distance to a point set),
+        so ``Lattice.select`` can skip blocks with it. Beyond ``bound`` the value is inf."""
+        tree, _ = self._samples(dp)
         d, _ = tree.query(points, k=1, distance_upper_bound=bound, workers=-1)
         return d
 
