@@ -44,6 +44,12 @@ def _run_opts(p: argparse.ArgumentParser) -> None:
     p.add_argument("--reports-dir", type=Path, help="default: $HYDROSPH_REPORTS or ./reports")
     p.add_argument("--max-steps", type=int, help="stop each solve after N steps (smoke test)")
     p.add_argument("--retry-failed", action="store_true", help="redo runs that failed")
+    p.add_argument(
+        "--until",
+        choices=STAGES,
+        default="validate",
+        help="stop every run after this stage (no report unless validate)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress display")
 
 
@@ -127,9 +133,20 @@ def _dispatch(args) -> int:
         runs_dir=args.runs_dir,
         reports_dir=args.reports_dir,
         max_steps=args.max_steps,
+        until=args.until,
         retry_failed=args.retry_failed,
         progress=not args.no_progress,
     )
+    if outcome.returncode == 0 and not outcome.wants_report:
+        _print_summary(outcome.runs, None)
+        if args.until != "validate":
+            print(f"Stopped after stage {args.until}, as asked: no report.")
+        else:
+            print(
+                f"No report: study {outcome.study!r} defines no lab_data.comparisons, and "
+                "hydrosph.validation.build_report needs at least one."
+            )
+        return 0 if not outcome.failed else 1
     if outcome.returncode != 0 or outcome.report is None:
         print(
             f"hydrosph: the workflow stopped (exit {outcome.returncode}); see {outcome.log}",
@@ -145,12 +162,16 @@ def _dispatch(args) -> int:
 
 def _print_summary(records, html) -> None:
     for r in records:
+        if r["status"] == "incomplete":
+            print(f"  partial {r['run_id']} ({r['message']})")
+            continue
         if r["status"] == "ok":
             print(f"  ok      {r['run_id']}")
         else:
             print(f"  FAILED  {r['run_id']}: {r['message']}")
-    failed = sum(1 for r in records if r["status"] != "ok")
-    print(f"{len(records) - failed}/{len(records)} runs ok. Report: {html}")
+    failed = sum(1 for r in records if r["status"] == "failed")
+    where = f" Report: {html}" if html else ""
+    print(f"{len(records) - failed}/{len(records)} runs ok.{where}")
 
 
 if __name__ == "__main__":

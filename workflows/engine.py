@@ -127,10 +127,11 @@ class Outcome:
     report: Path | None = None
     returncode: int = 0
     log: Path | None = None
+    wants_report: bool = True
 
     @property
     def failed(self) -> list[dict[str, Any]]:
-        return [r for r in self.runs if r["status"] != "ok"]
+        return [r for r in self.runs if r["status"] == "failed"]
 
 
 class StudyLock:
@@ -175,7 +176,8 @@ def prepare(
     *,
     executor: str,
     max_steps: int | None = None,
-    report_html: Path,
+    until: str = "validate",
+    report_html: Path | None,
     reports_dir: Path,
     gpus: int,
     cores: int,
@@ -220,7 +222,8 @@ def prepare(
         "python": sys.executable,
         "scene": str(loaded.scene_file),
         "inputs": [str(p) for p in loaded.input_files()[1:]],
-        "report_html": str(report_html),
+        "report_html": str(report_html) if report_html else "",
+        "until": until,
         "runs_root": str(root.parent),
         "reports_root": str(reports_dir),
         "threads": 1 if (gpus > 0 and loaded.study.backend != "cpu") else (ex.threads or cores),
@@ -292,6 +295,7 @@ def run_study(
     runs_dir: Path | None = None,
     reports_dir: Path | None = None,
     max_steps: int | None = None,
+    until: str = "validate",
     retry_failed: bool = False,
     progress: bool = True,
     console=None,
@@ -315,7 +319,9 @@ def run_study(
     runs_dir = Path(runs_dir or runs_root())
     reports_dir = Path(reports_dir or reports_root())
     root = runs_dir / loaded.name
-    report_html = reports_dir / loaded.name / "index.html"
+    # A report needs lab comparisons (hydrosph.validation.build_report) and all stages.
+    wants_report = until == "validate" and bool(loaded.study.lab_data.comparisons)
+    report_html = reports_dir / loaded.name / "index.html" if wants_report else None
     cores = cores or os.cpu_count() or 1
     gpus = detect_gpus() if executor == "local" else 0
     with StudyLock(root):
@@ -325,6 +331,7 @@ def run_study(
             root,
             executor=executor,
             max_steps=max_steps,
+            until=until,
             report_html=report_html,
             reports_dir=reports_dir,
             gpus=gpus,
@@ -349,7 +356,8 @@ def run_study(
         )
     outcome = Outcome(loaded.name, log=log, returncode=rc)
     outcome.runs = [run_record(root / r.run_id) for r in runs if (root / r.run_id).exists()]
-    if report_html.exists() and rc == 0:
+    outcome.wants_report = wants_report
+    if report_html is not None and report_html.exists() and rc == 0:
         outcome.report = report_html
     return outcome
 

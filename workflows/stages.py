@@ -204,9 +204,11 @@ def run_stage(stage: str, run_dir: str | os.PathLike) -> int:
     params = read_json(run_dir / "params.json")
     log_path = run_dir / f"{stage}.log"
     marker = _marker(run_dir, stage)
-    # A marker from an earlier attempt is removed first: until this attempt ends the
-    # stage is not done (Snakemake removes outputs too; this covers a manual call).
-    marker.unlink(missing_ok=True)
+    # The markers of this stage and of every later one are removed first: until this
+    # attempt ends they describe results that no longer hold, and a run interrupted now
+    # must be seen as unfinished from this stage on (Snakemake redoes missing markers).
+    for later in STAGES[STAGES.index(stage) :]:
+        _marker(run_dir, later).unlink(missing_ok=True)
     t0 = time.time()
     record: dict[str, Any] = {"stage": stage, "run_id": params["run_id"], "started": t0}
     with open(log_path, "w", encoding="utf-8") as log:
@@ -494,7 +496,7 @@ def run_record(run_dir: Path) -> dict[str, Any]:
     for stage in STAGES:
         m = markers.get(stage)
         if m is None:
-            status, message = "failed", f"stage {stage} did not complete"
+            status, message = "incomplete", f"stopped before stage {stage}"
             break
         if m["status"] != "ok":
             status, message = "failed", f"{m.get('failed_stage', stage)}: {m.get('message')}"

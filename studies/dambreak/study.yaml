@@ -98,16 +98,26 @@ sweep:
 profiles:
   quick:
     note: >
-      Quick profile: coarse dp = 0.045 m (about 25 000 particles) and an end time of
-      1.5 s instead of 6 s, so that it runs on 2 CPU cores in minutes. The P1-P4 impact
-      (0.4-0.46 s) and the wetting of H1-H3 lie inside 1.5 s; the return wave does not.
+      Quick profile: coarse dp = 0.05 m (about 21 000 particles, 5 400 of them water),
+      c0_factor 15 and an end time of 1.0 s instead of 6 s, so that it runs on 2 CPU
+      cores in a few minutes. The wetting of H2 and H3 and the impact on the box (P1 peak
+      at 0.415 s in the lab) lie inside 1.0 s; the return wave does not. It compares the
+      water heights H1-H4 only: at this dp the box-face pressure probes are dry (NaN, no
+      fluid within the kernel support) until the water arrives, and hydrosph.validation
+      refuses NaN series, so P1-P4 are left to the full profile.
     backend: cpu
-    physics: {dp: 0.045, c0_factor: 15}
-    time: {end: 1.5, output_interval: 0.25, probe_interval: 0.01}
+    physics: {dp: 0.05, c0_factor: 15}
+    time: {end: 1.0, output_interval: 0.25, probe_interval: 0.01}
+    lab_data:
+      comparisons:
+        - {name: H1, sim: {quantity: level, probe: H1}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H1}}}
+        - {name: H2, sim: {quantity: level, probe: H2}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H2}}}
+        - {name: H3, sim: {quantity: level, probe: H3}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H3}}}
+        - {name: H4, sim: {quantity: level, probe: H4}, lab: {dataset: spheric2, variable: water_height, select: {gauge: H4}}}
     sweep:
       grid:
         physics.c0_factor: [10, 15]
-        physics.dp: [0.05, 0.045]
+        physics.dp: [0.06, 0.05]
   full:
     note: "Full profile: dp = 0.01 m (about 1.4 M particles), 6 s, on the GPU."
     backend: auto

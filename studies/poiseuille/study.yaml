@@ -1,0 +1,72 @@
+# Plane Poiseuille flow (Morris, Fox & Zhu 1997): a 2D channel between two fixed plates,
+# periodic along x, driven from rest by a body force F along x. Analytic transient
+# (Morris et al. 1997 eq. 21) and steady profile u(z) = F/(2 nu) z (d - z), with
+# u_max = F d^2 / (8 nu) = 1.25e-5 m/s for the values below.
+title: "Poiseuille flow (2D periodic channel, Morris et al. 1997)"
+description: >
+  Fluid at rest between plates d = 1 mm apart is driven by a body force F = 1e-4 m/s2
+  along x (periodic x); laminar viscosity nu = 1e-6 m2/s, Reynolds number 1.25e-2.
+validates: >
+  The velocity profile across the channel (points U05..U95) against the analytic
+  transient and steady solutions, and its convergence in dp.
+dimension: 2
+
+parameters:
+  channel_width: {default: 0.001, units: m, bounds: [1.0e-4, 1.0], doc: "plate spacing d (z)"}
+  channel_length:
+    default: 0.001
+    units: m
+    bounds: [1.0e-4, 1.0]
+    doc: "periodic length along x (the solver needs >= 3 cells of 2h = 7.8 dp)"
+  boundary_layers:
+    type: int
+    default: 3
+    doc: "layers of dynamic boundary particles on each plate"
+
+physics:
+  dp: 2.5e-5             # m, d/40 (profiles override)
+  hfac: 1.3
+  kernel: wendland_c2
+  rho0: 1000.0           # kg/m3
+  c0: 1.25e-3            # m/s, 100 u_max: density varies by (u/c0)^2 ~ 1e-4
+  gravity: [1.0e-4, 0.0, 0.0]  # m/s2, the driving body force F along x
+  viscosity: laminar
+  nu: 1.0e-6             # m2/s (Morris et al. 1997)
+  density_diffusion: none
+  boundary: dbc
+  integrator: predictor_corrector
+  periodic: [true, false, false]
+
+time:
+  end: 1.0               # s; about 10 viscous times d^2/(pi^2 nu) = 0.1 s: steady
+  output_interval: 0.1
+  probe_interval: 0.01
+
+probes:
+  points:
+    U05: [0.0005, 0.0, 0.00005]
+    U25: [0.0005, 0.0, 0.00025]
+    U50: [0.0005, 0.0, 0.0005]
+    U75: [0.0005, 0.0, 0.00075]
+    U95: [0.0005, 0.0, 0.00095]
+
+# No lab_data.comparisons: hydrosph.validation has no analytic reference for this case
+# yet, so the runs end with probes.nc and metrics.json without comparisons, no report.
+
+sweep:
+  grid:
+    physics.dp: [5.0e-5, 2.5e-5, 1.25e-5]    # d/20, d/40, d/80
+
+profiles:
+  quick:
+    note: "Quick profile: dp = d/20 = 50 um (400 fluid particles), 0.5 s, CPU."
+    backend: cpu
+    physics: {dp: 5.0e-5}
+    time: {end: 0.5}
+    sweep:
+      grid:
+        physics.dp: [1.0e-4, 5.0e-5]
+  full:
+    note: "Full profile: dp = d/80, 1 s."
+    backend: auto
+    physics: {dp: 1.25e-5}

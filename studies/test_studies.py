@@ -1,0 +1,114 @@
+"""Every study: its file loads in every profile, it runs one solver step (smoke), and the
+quick profiles of dambreak and koshizuka run end to end to a report.
+
+The solver is $HYDROSPH_SOLVER or build/cpu/hydrosph-solve (``make test`` builds it);
+tests that need it skip, saying so, when it is missing. A study that needs solver
+features the solver lacks (fishpass) skips its runs with the features named.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydrosph.workflows.engine import missing_features
+from hydrosph.workflows.stages import Params, load_scene_module, solver_path
+from hydrosph.workflows.study import list_studies, load_study
+
+STUDIES = list_studies()
+EXPECTED = {"dambreak", "lobovsky", "koshizuka", "hydrostatic", "poiseuille", "fishpass"}
+
+
+def _need_solver():
+    solver = solver_path()
+    if not (solver.is_file() and os.access(solver, os.X_OK)):
+        pytest.skip(f"solver binary {solver} not built (make core, or set HYDROSPH_SOLVER)")
+    return solver
+
+
+def _hydrosph(tmp_path, *args, timeout=600):
+    env = dict(os.environ)
+    env.update(HYDROSPH_RUNS=str(tmp_path / "runs"), HYDROSPH_REPORTS=str(tmp_path / "reports"))
+    return subprocess.run(
+        [sys.executable, "-m", "hydrosph.workflows", *args, "--no-progress"],
+        env=env, capture_output=True, text=True, timeout=timeout,
+    )  # fmt: skip
+
+
+def test_all_studies_are_there():
+    assert EXPECTED <= set(STUDIES)
+
+
+@pytest.mark.parametrize("name", STUDIES)
+@pytest.mark.parametrize("profile", ["quick", "full"])
+def test_study_loads_with_its_sweep(name, profile):
+    loaded = load_study(name, profile)
+    runs = loaded.runs(sweep=loaded.study.sweep is not None)
+    assert runs
+    study = loaded.study
+    assert study.validates and study.description
+    for pname, par in study.parameters.items():
+        assert par.doc, f"{name}: parameter {pname} has no doc"
+        assert par.type != "float" or par.units, f"{name}: {pname} has no units"
+    assert (loaded.directory / "README.md").is_file()
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_smoke_one_step(name, tmp_path):
+    loaded = load_study(name, "quick")
+    missing = missing_features(loaded)
+    if missing:
+        pytest.skip(f"{name} needs solver features {', '.join(missing)} (not in hydrosph-solve)")
+    _need_solver()
+    out = _hydrosph(tmp_path, "study", name, "--max-steps", "1", "--until", "postprocess")
+    assert out.returncode == 0, out.stdout + out.stderr
+    run = tmp_path / "runs" / name / "base"
+    for stage in ("preprocess", "solve", "postprocess"):
+        marker = json.loads((run / f"{stage}.json").read_text())
+        assert marker["status"] == "ok", marker
+    assert json.loads((run / "solve.json").read_text())["steps"] == 1
+    assert (run / "probes.nc").exists()
+
+
+def test_fishpass_geometry_builds_and_study_is_refused():
+    loaded = load_study("fishpass", "quick")
+    assert set(missing_features(loaded)) >= {"inlets", "outlets", "lj_planes"}
+    module = load_scene_module(loaded.directory)
+    run = loaded.runs(False)[0]
+    scene = module.build_geometry(Params(run.params(loaded)))
+    summary = scene.summary()
+    assert "fluid" in str(summary)
+    names = scene.probes.gauge_names
+    assert {f"pool{i}_{g}" for i in (1, 2, 3) for g in "AB"} <= set(names)
+
+
+def _end_to_end(name, tmp_path):
+    _need_solver()
+    out = _hydrosph(tmp_path, "study", name)
+    assert out.returncode == 0, out.stdout + out.stderr
+    html = tmp_path / "reports" / name / "index.html"
+    assert html.exists() and f"Report: {html}" in out.stdout
+    record = json.loads((tmp_path / "runs" / name / "base" / "validate.json").read_text())
+    assert record["status"] == "ok"
+    return html.read_text(), json.loads(
+        (tmp_path / "runs" / name / "base" / "metrics.json").read_text()
+    )
+
+
+def test_dambreak_quick_end_to_end(tmp_path):
+    page, metrics = _end_to_end("dambreak", tmp_path)
+    # The report says that the quick profile is coarse and shortened.
+    assert "end time of 1.0 s instead of 6 s" in page
+    assert set(metrics["comparisons"]) == {"H1", "H2", "H3", "H4"}
+
+
+def test_koshizuka_quick_end_to_end(tmp_path):
+    page, metrics = _end_to_end("koshizuka", tmp_path)
+    assert "front" in metrics["comparisons"]
+
+
+__all__ = ["Path"]
