@@ -23,6 +23,10 @@ import time
 import numpy as np
 from hydrosph.preprocess import Box, Mesh, Scene, inside_mesh
 
+# The SPHERIC Test 2 scene is the example scene file beside this script.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "examples"))
+from spheric2 import scene as spheric2  # noqa: E402
+
 PHYSICS = dict(
     kernel="wendland_c2",
     rho0=1000.0,
@@ -44,24 +48,6 @@ PHYSICS = dict(
 
 def peak_rss_gib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # Linux: KiB
-
-
-def spheric2(dp: float, layers: int = 3) -> Scene:
-    w = layers * dp + dp
-    s = Scene(3, dp, ((-w, -w, -w), (3.22 + w, 1.0 + w, 1.0 + w)), title="SPHERIC Test 2")
-    s.boundary(Box((0, 0, 0), (3.22, 1.0, 1.0), name="tank"), layers=layers)
-    s.fill(Box((1.992, 0, 0), (3.22, 1.0, 0.55), name="water"))
-    obstacle = Box((0.6635, 0.2985, 0.0), (0.8245, 0.7015, 0.161), name="box")
-    s.boundary(obstacle, layers=layers, direction="inward", group=1)
-    s.unfill(obstacle)
-    for i, x in enumerate((0.496, 0.992, 1.488, 2.638), 1):
-        s.gauge(f"H{i}", x, 0.5, z_min=0.0, z_max=1.0)
-    for i, z in enumerate((0.021, 0.061, 0.101, 0.141), 1):
-        s.point(f"P{i}", (0.8245, 0.5, z))
-    for i, x in enumerate((0.8045, 0.7645, 0.7245, 0.6845), 5):
-        s.point(f"P{i}", (x, 0.5, 0.161))
-    s.force("box", 1, center=(0.744, 0.5, 0.0805))
-    return s
 
 
 def dp_for(target: float, volume: float, shell_area: float, layers: int = 3) -> float:

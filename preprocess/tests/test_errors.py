@@ -159,3 +159,33 @@ def build(params):
 def test_mesh_arrays_validated():
     with pytest.raises(PreprocessError, match="faces refer to vertices that do not exist"):
         Mesh(vertices=np.zeros((3, 3)), faces=[[0, 1, 5]], name="m")
+
+
+def test_cli_on_the_spheric2_example(tmp_path):
+    """The example scene file through the CLI; the written case passes read_case_file."""
+    import pathlib
+
+    from hydrosph.preprocess import read_case_file
+
+    example = pathlib.Path(__file__).resolve().parents[1] / "examples" / "spheric2.py"
+    (tmp_path / "params.json").write_text(json.dumps({"dp": 0.04}))
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "hydrosph.preprocess",
+            str(example),
+            "--params",
+            str(tmp_path / "params.json"),
+            "--out",
+            str(tmp_path / "case.h5"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    c = read_case_file(tmp_path / "case.h5")
+    assert c.probes.gauge_names == ["H1", "H2", "H3", "H4"]
+    assert len(c.probes.point_names) == 8 and c.probes.force_groups == [1]
+    assert np.isclose(c.config["c0"], 20 * np.sqrt(9.81 * 0.55))
