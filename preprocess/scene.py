@@ -797,7 +797,7 @@ class Scene:
     def quicklook(self, path, **kw) -> None:
         """Write a PNG picture of the particles (pyvista, off-screen)."""
         p = self.build()
-        quicklook(path, p.position, p.kind, title=self.title, **kw)
+        quicklook(path, p.position, p.kind, p.group, title=self.title, **kw)
 
     def resolve_config(self, physics: dict) -> dict:
         """/config attributes from ``physics`` plus what the scene knows (dimension, dp,

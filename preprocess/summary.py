@@ -96,24 +96,27 @@ def estimate_gpu_bytes(n_particles: int, domain_min, domain_max, h: float, dim: 
 
 
 def quicklook(
-    path, positions: np.ndarray, kind: np.ndarray, *, max_points: int = 1_000_000, title: str = ""
+    path, positions, kind, group=None, *, max_points: int = 1_000_000, title: str = ""
 ) -> None:
-    """A PNG of the particles (fluid blue, boundary grey), rendered off-screen with
-    pyvista; large scenes are thinned evenly to ``max_points``."""
+    """A PNG of the particles (fluid blue, walls faint grey, boundary groups other than 0,
+    the force-probe bodies, orange), rendered off-screen with pyvista; large scenes are
+    thinned evenly to ``max_points``."""
     import pyvista as pv
 
     step = max(1, len(positions) // max_points)
-    cloud = pv.PolyData(np.ascontiguousarray(positions[::step]))
-    cloud["kind"] = kind[::step].astype(np.int32)
+    pos, kd = positions[::step], kind[::step].copy()
+    if group is not None:
+        kd[(kd == 1) & (group[::step] > 0)] = 2
     p = pv.Plotter(off_screen=True, window_size=(1200, 800))
-    p.add_points(
-        cloud,
-        scalars="kind",
-        cmap=["#1f77b4", "#9a9a9a"],
-        clim=(0, 1),
-        point_size=2,
-        show_scalar_bar=False,
-    )
+    # Walls faint, water solid: the fluid is what one checks first.
+    if np.any(kd == 1):
+        p.add_points(
+            np.ascontiguousarray(pos[kd == 1]), color="#9a9a9a", opacity=0.08, point_size=2
+        )
+    if np.any(kd == 2):
+        p.add_points(np.ascontiguousarray(pos[kd == 2]), color="#ff7f0e", point_size=3)
+    if np.any(kd == 0):
+        p.add_points(np.ascontiguousarray(pos[kd == 0]), color="#1f77b4", point_size=3)
     if title:
         p.add_text(title, font_size=10)
     if np.ptp(positions[:, 1]) == 0:
