@@ -488,35 +488,35 @@ class Scene:
                 geom.name,
             )
 
-    def _check_mesh_thin_parts(self, mesh: Mesh, pos: np.ndarray, layers: int):
-        """Local thin-feature check of a mesh's inward layers.
+    def _check_thin_parts(self, g: Geometry, pos: np.ndarray, layers: int):
+        """Local thin-feature check of inward lattice layers (meshes, polygons, prisms).
 
         Under a surface patch of a body at least n dp thick there is a particle of the
         deepest layer (depth > (n - 1) dp) within n dp straight below, or within
-        sqrt(3) n dp at a right-angled corner. Surface samples with none within that
+        sqrt(d) n dp at a right-angled corner. Surface samples with none within that
         radius lie on a part thinner than the layers need; it is an error when they cover
-        more than n x n lattice cells (sharper wedge edges and small tips are tolerated:
-        they hold fewer layers, as in any particle wall)."""
-        dp = self.dp
-        depth = -mesh.layer_distance(pos, 3, dp)
+        more than n x n lattice cells (n cells of outline in 2D): sharper wedge edges and
+        small tips are tolerated, they hold fewer layers as in any particle wall."""
+        dp, dim = self.dp, self.dimension
+        depth = -g.layer_distance(pos, dim, dp)
         deep = pos[depth > (layers - 1) * dp]
-        tree, _ = mesh._samples(0.5 * dp)
-        samples = tree.data
-        radius = np.sqrt(3.0) * layers * dp * 1.01
+        samples = g.surface_samples(dp, dim)
+        radius = np.sqrt(dim) * layers * dp * 1.01
         if len(deep):
             d, _ = cKDTree(deep).query(samples, k=1, distance_upper_bound=radius, workers=-1)
             thin = samples[~np.isfinite(d)]
         else:
             thin = samples
         cells = np.unique(np.floor(thin / dp).astype(np.int64), axis=0) if len(thin) else thin
-        if len(cells) > layers * layers:
+        if len(cells) > (layers * layers if dim == 3 else layers):
+            what = f"{len(cells) * dp * dp:.3g} m^2" if dim == 3 else f"{len(cells) * dp:.3g} m"
             raise PreprocessError(
                 f"has a part thinner than {layers} inward boundary layers need ({layers} dp = "
-                f"{layers * dp:.4g} m): about {len(cells) * dp * dp:.3g} m^2 of its surface "
-                f"between {tuple(np.round(thin.min(axis=0), 4))} and "
+                f"{layers * dp:.4g} m): about {what} of its surface between "
+                f"{tuple(np.round(thin.min(axis=0), 4))} and "
                 f"{tuple(np.round(thin.max(axis=0), 4))} m; use direction='outward', fewer "
                 "layers or a smaller dp",
-                mesh.name,
+                g.name,
             )
 
     def build(self) -> Particles:
@@ -560,8 +560,8 @@ class Scene:
                             deepest = max(deepest, float(-d[d < 0].min()))
                     depth = deepest
                 self._check_thickness(op, depth)
-                if isinstance(g, Mesh) and len(pos):
-                    self._check_mesh_thin_parts(g, pos, o["layers"])
+                if hasattr(g, "surface_samples") and len(pos):
+                    self._check_thin_parts(g, pos, o["layers"])
             if len(pos) == 0:
                 raise PreprocessError(
                     "boundary produced no particles (is it thinner than dp or outside the domain?)",

@@ -127,6 +127,10 @@ class Mesh(Geometry):
         self._cache[key] = (tree, ids)
         return tree, ids
 
+    def surface_samples(self, dp: float, dim: int) -> np.ndarray:
+        """Points covering the surface at most dp/2 apart (world coordinates)."""
+        return self._samples(0.5 * dp)[0].data
+
     def closest(self, points: np.ndarray, dp: float, k: int = 8):
         """Unsigned distance, closest surface point and triangle id for each point.
 

@@ -59,6 +59,17 @@ def _polygon_area(v):
     return 0.5 * abs(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
 
 
+def _outline_samples(v: np.ndarray, spacing: float) -> np.ndarray:
+    """Points along the closed outline ``v`` at most ``spacing`` apart."""
+    a, b = v, np.roll(v, -1, axis=0)
+    out = []
+    for p, q in zip(a, b, strict=True):
+        n = max(1, int(np.ceil(np.linalg.norm(q - p) / spacing)))
+        t = np.arange(n)[:, None] / n
+        out.append(p + t * (q - p))
+    return np.concatenate(out)
+
+
 class Polygon(Geometry):
     """A closed polygon in the x-z plane of a 2D scene; ``vertices`` are ``(x, z)`` pairs
     in order (either orientation)."""
@@ -83,6 +94,12 @@ class Polygon(Geometry):
 
     def volume(self, dim):
         return _polygon_area(self.vertices) * self._scale**2
+
+    def surface_samples(self, dp: float, dim: int) -> np.ndarray:
+        """The outline at most dp/2 apart, world coordinates (y = 0 plane)."""
+        uv = _outline_samples(self.vertices, 0.5 * dp / self._scale)
+        local = np.column_stack([uv[:, 0], np.zeros(len(uv)), uv[:, 1]])
+        return local @ self._A.T + self._t
 
 
 class Prism(Geometry):
@@ -134,6 +151,32 @@ class Prism(Geometry):
         return np.minimum(np.maximum(d2, da), 0.0) + np.hypot(
             np.maximum(d2, 0.0), np.maximum(da, 0.0)
         )
+
+    def surface_samples(self, dp: float, dim: int) -> np.ndarray:
+        """Side walls and both caps at most dp/2 apart, world coordinates."""
+        s = 0.5 * dp / self._scale
+        u, v = _PLANE_AXES[self.axis]
+        k = _AXIS_INDEX[self.axis]
+        a, b = self.extent
+        ring = _outline_samples(self.vertices, s)
+        nax = max(1, int(np.ceil((b - a) / s)))
+        heights = a + (b - a) * np.arange(nax + 1) / nax
+        # Caps: the cap's lattice of spacing s inside the polygon, plus its outline.
+        lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
+        gu, gv = np.meshgrid(np.arange(lo[0], hi[0] + s, s), np.arange(lo[1], hi[1] + s, s))
+        grid = np.column_stack([gu.ravel(), gv.ravel()])
+        cap = grid[polygon_sdf(self.vertices, grid) < 0]
+        parts = []
+        for h in heights:
+            parts.append((ring, h))
+        for h in (a, b):
+            parts.append((cap, h))
+        out = []
+        for uv, h in parts:
+            p = np.zeros((len(uv), 3))
+            p[:, u], p[:, v], p[:, k] = uv[:, 0], uv[:, 1], h
+            out.append(p)
+        return np.concatenate(out) @ self._A.T + self._t
 
     def volume(self, dim):
         area = _polygon_area(self.vertices) * self._scale**2

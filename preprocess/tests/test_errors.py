@@ -189,3 +189,22 @@ def test_cli_on_the_spheric2_example(tmp_path):
     assert c.probes.gauge_names == ["H1", "H2", "H3", "H4"]
     assert len(c.probes.point_names) == 8 and c.probes.force_groups == [1]
     assert np.isclose(c.config["c0"], 20 * np.sqrt(9.81 * 0.55))
+
+
+def test_thin_part_of_a_polygon_and_a_prism():
+    """An L-shaped weir whose crest arm is 0.03 m = 1.5 dp thick: 3 inward layers need
+    3 dp there. The thick part alone passes."""
+    from hydrosph.preprocess import Polygon, Prism
+
+    thin_l = [(0.0, 0.0), (0.6, 0.0), (0.6, 0.4), (0.57, 0.4), (0.57, 0.2), (0.0, 0.2)]
+    thick = [(0.0, 0.0), (0.6, 0.0), (0.6, 0.2), (0.0, 0.2)]
+    for shape, dim in ((Polygon, 2), (Prism, 3)):
+        kw = {} if shape is Polygon else {"axis": "y", "extent": (0.0, 0.4)}
+        for outline, bad in ((thin_l, True), (thick, False)):
+            s = Scene(dim, 0.02, DOMAIN)
+            s.boundary(shape(outline, name="weir", **kw), layers=3, direction="inward")
+            if bad:
+                with pytest.raises(PreprocessError, match="weir: has a part thinner than 3"):
+                    s.build()
+            else:
+                s.build()
