@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import h5py
 import numpy as np
 
-from .errors import PreprocessError
+from .errors import PreprocessError, fmt
 
 SCHEMA = "hydrosph-case"
 SCHEMA_VERSION = 1
@@ -189,7 +189,7 @@ def validate_config(config: dict) -> dict:
     if np.any(hi <= lo) if out["dimension"] == 3 else np.any(hi[[0, 2]] <= lo[[0, 2]]):
         raise _err(
             "/config attribute 'domain_max'",
-            f"must exceed domain_min on every axis: {tuple(lo)} .. {tuple(hi)}",
+            f"must exceed domain_min on every axis: {fmt(lo)} .. {fmt(hi)}",
         )
     if out["dimension"] == 2 and out["gravity"][1] != 0:
         raise _err("/config attribute 'gravity'", "a 2D case (x-z plane) has no y gravity")
@@ -286,7 +286,7 @@ def validate_case(particles: dict, config: dict, probes: Probes | None = None) -
         raise _err(
             "/particles/position",
             f"{np.count_nonzero(out)} particle(s) outside the domain "
-            f"{tuple(lo)} .. {tuple(hi)}, e.g. row {k} at {tuple(pos[k])}",
+            f"{fmt(lo)} .. {fmt(hi)}, e.g. row {k} at {fmt(pos[k])}",
         )
     if dim == 2:
         for name in ("position", "velocity", "normal"):
@@ -313,7 +313,7 @@ def validate_case(particles: dict, config: dict, probes: Probes | None = None) -
             if not np.all(np.isfinite(p)) or not np.isfinite(zmax) or zmax <= p[2]:
                 raise _err(
                     f"gauge {nm!r}",
-                    f"needs finite x, y and z_min < z_max; got {tuple(p)}, z_max {zmax}",
+                    f"needs finite x, y and z_min < z_max; got {fmt(p)}, z_max {zmax}",
                 )
             if dim == 2 and p[1] != 0:
                 raise _err(f"gauge {nm!r}", "y must be 0 in a 2D case")
@@ -322,7 +322,7 @@ def validate_case(particles: dict, config: dict, probes: Probes | None = None) -
             if not np.all(np.isfinite(p)) or np.any(p < lo) or np.any(p > hi):
                 raise _err(
                     f"point probe {nm!r}",
-                    f"position {tuple(p)} is not inside the domain {tuple(lo)} .. {tuple(hi)}",
+                    f"position {fmt(p)} is not inside the domain {fmt(lo)} .. {fmt(hi)}",
                 )
             if dim == 2 and p[1] != 0:
                 raise _err(f"point probe {nm!r}", "y must be 0 in a 2D case")

@@ -12,3 +12,11 @@ class PreprocessError(Exception):
     def __init__(self, message: str, obj: str | None = None):
         self.obj = obj
         super().__init__(f"{obj}: {message}" if obj else message)
+
+
+def fmt(v, digits: int = 6) -> str:
+    """A point or vector for a message: ``(1.5, 0, 0.25)``, plain numbers, no numpy reprs."""
+    import numpy as np
+
+    a = np.atleast_1d(np.asarray(v, dtype=float))
+    return "(" + ", ".join(f"{x:.{digits}g}" for x in a) + ")"

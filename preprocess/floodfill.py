@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .errors import PreprocessError
+from .errors import PreprocessError, fmt
 
 
 class FloodGrid:
@@ -47,10 +47,10 @@ class FloodGrid:
             raise PreprocessError(f"seed must be (x, y, z), got {seed!r}", name)
         s = np.floor((seed[axes] - o) / dp).astype(np.int64) - self.i0
         if np.any(s < 0) or np.any(s >= shape):
-            raise PreprocessError(f"flood seed {tuple(seed)} lies outside the hull", name)
+            raise PreprocessError(f"flood seed {fmt(seed)} lies outside the hull", name)
         if wall[tuple(s)]:
             raise PreprocessError(
-                f"flood seed {tuple(seed)} lies within dp of the hull; move it inside", name
+                f"flood seed {fmt(seed)} lies within dp of the hull; move it inside", name
             )
         structure = ndimage.generate_binary_structure(len(axes), 1)  # faces only
         labels, _ = ndimage.label(~wall, structure=structure)
@@ -65,7 +65,7 @@ class FloodGrid:
             edge[tuple(sl1)] = True
         if np.any(region & edge):
             raise PreprocessError(
-                f"the flood from seed {tuple(np.round(seed, 6))} leaked out of the hull: its "
+                f"the flood from seed {fmt(seed)} leaked out of the hull: its "
                 f"points leave a gap wider than about 2 dp ({2 * dp:g} m) somewhere; sample "
                 "the hull more densely or use a larger dp",
                 name,

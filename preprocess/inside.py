@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import PreprocessError
+from .errors import PreprocessError, fmt
 
 
 def merge_vertices(vertices: np.ndarray, faces: np.ndarray):
@@ -51,7 +51,7 @@ def check_watertight(vertices: np.ndarray, faces: np.ndarray, name: str) -> None
         first = "; ".join(f"({m[0]:.4g}, {m[1]:.4g}, {m[2]:.4g})" for m in mid[:3])
         raise PreprocessError(
             f"mesh is not watertight: {bad.size} open edge(s) (used by an odd number of "
-            f"triangles) between {tuple(np.round(lo, 4))} and {tuple(np.round(hi, 4))} m, "
+            f"triangles) between {fmt(lo)} and {fmt(hi)} m, "
             f"e.g. at {first}; close the holes (e.g. MeshLab 'Close Holes') before use",
             name,
         )

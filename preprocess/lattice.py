@@ -153,22 +153,25 @@ class Lattice:
                     yield pts
 
     def domain_index(self, lo, hi):
-        """A function mapping cubic-lattice points in ``[lo, hi]`` to dense int64 indices,
-        and the number of indices: for occupancy tables over the domain."""
+        """A function mapping cubic-lattice points in ``[lo, hi]`` to dense int64 indices
+        (-1 outside), and the number of indices: for occupancy tables over the domain."""
         axes = (0, 2) if self.dim == 2 else (0, 1, 2)
         r = [self._range(lo[ax], hi[ax], self.origin[ax]) for ax in axes]
         i0 = np.array([x[0] for x in r])
         n = np.array([x[1] - x[0] + 1 for x in r])
 
         def index(points):
-            # One axis at a time: no (N, 3) temporaries for 50 M-particle scenes.
+            # One axis at a time: no (N, 3) temporaries for 50 M-particle scenes. Points
+            # outside the box get -1.
             out = np.zeros(len(points), dtype=np.int64)
+            bad = np.zeros(len(points), dtype=bool)
             for k, ax in enumerate(axes):
                 f = (points[:, ax] - self.origin[ax]) / self.dp - (0.5 + i0[k])
                 i = np.rint(f, out=f).astype(np.int64)
-                np.clip(i, 0, n[k] - 1, out=i)
+                bad |= (i < 0) | (i >= n[k])
                 out *= n[k]
                 out += i
+            out[bad] = -1
             return out
 
         return index, int(np.prod(n))

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import case_file
-from .errors import PreprocessError
+from .errors import PreprocessError, fmt
 from .geometry import Geometry, Mesh, PointCloud, Sphere
 from .lattice import Lattice
 from .layers import lattice_layers, pointcloud_layers, sphere_layers
@@ -101,16 +101,19 @@ class _Occupancy:
 
     def add(self, points):
         self._ensure()
-        self.table[self.index(points)] = True
+        i = self.index(points)
+        self.table[i[i >= 0]] = True
 
     def remove(self, points):
         if self.table is not None and len(points):
-            self.table[self.index(points)] = False
+            i = self.index(points)
+            self.table[i[i >= 0]] = False
 
     def hit(self, points):
         if self.table is None:
             return np.zeros(len(points), dtype=bool)
-        return self.table[self.index(points)]
+        i = self.index(points)
+        return np.where(i >= 0, self.table[np.maximum(i, 0)], False)
 
 
 class Scene:
@@ -146,7 +149,7 @@ class Scene:
         axes = [0, 2] if dimension == 2 else [0, 1, 2]
         if np.any(hi[axes] <= lo[axes]):
             raise PreprocessError(
-                f"domain upper corner {tuple(hi)} must exceed the lower {tuple(lo)}", "Scene"
+                f"domain upper corner {fmt(hi)} must exceed the lower {fmt(lo)}", "Scene"
             )
         if dimension == 2 and not lo[1] <= 0.0 <= hi[1]:
             raise PreprocessError("a 2D domain must contain y = 0", "Scene")
@@ -273,7 +276,7 @@ class Scene:
         axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
         if np.any(p[axes] < lo[axes]) or np.any(p[axes] > hi[axes]):
             raise PreprocessError(
-                f"position {tuple(p)} is outside the domain {tuple(lo)} .. {tuple(hi)}", name
+                f"position {fmt(p)} is outside the domain {fmt(lo)} .. {fmt(hi)}", name
             )
         if self.dimension == 2 and p[1] != 0:
             raise PreprocessError("a 2D scene's probes lie at y = 0", name)
@@ -411,8 +414,8 @@ class Scene:
             p = pos[out]
             raise PreprocessError(
                 f"{what} reaches outside the domain: {np.count_nonzero(out)} particles between "
-                f"{tuple(np.round(p.min(axis=0), 6))} and {tuple(np.round(p.max(axis=0), 6))} "
-                f"m; the domain is {tuple(lo)} .. {tuple(hi)} m",
+                f"{fmt(p.min(axis=0))} and {fmt(p.max(axis=0))} "
+                f"m; the domain is {fmt(lo)} .. {fmt(hi)} m",
                 geom.name,
             )
 
@@ -513,8 +516,8 @@ class Scene:
             raise PreprocessError(
                 f"has a part thinner than {layers} inward boundary layers need ({layers} dp = "
                 f"{layers * dp:.4g} m): about {what} of its surface between "
-                f"{tuple(np.round(thin.min(axis=0), 4))} and "
-                f"{tuple(np.round(thin.max(axis=0), 4))} m; use direction='outward', fewer "
+                f"{fmt(thin.min(axis=0))} and "
+                f"{fmt(thin.max(axis=0))} m; use direction='outward', fewer "
                 "layers or a smaller dp",
                 g.name,
             )
@@ -567,7 +570,6 @@ class Scene:
                     "boundary produced no particles (is it thinner than dp or outside the domain?)",
                     g.name,
                 )
-            self._check_domain(pos, "boundary", g)
             if not on_lat:
                 # Lattice sites are distinct by construction; user point clouds may repeat
                 # points, which formats.md forbids (closer than 1e-6 dp).
@@ -596,6 +598,10 @@ class Scene:
                     keep = np.ones(len(b.pos), dtype=bool)
                     keep[gone] = False
                     b.pos, b.nrm = b.pos[keep], b.nrm[keep]
+
+        # Checked after punch: layers that an opening removes may lie outside the domain.
+        for b in bnd:
+            self._check_domain(b.pos, "boundary", ops[b.op].geom)
 
         # 3. fluid
         fl: list[_Batch] = []
@@ -661,7 +667,7 @@ class Scene:
                 raise PreprocessError(
                     f"fluid overlaps boundary {other!r}: {np.count_nonzero(bad)} fluid particles "
                     f"closer than dp/2 to its particles, between "
-                    f"{tuple(np.round(p.min(axis=0), 6))} and {tuple(np.round(p.max(axis=0), 6))}"
+                    f"{fmt(p.min(axis=0))} and {fmt(p.max(axis=0))}"
                     f" m; remove that fluid with scene.unfill(<geometry>, distance=...)",
                     ops[b.op].geom.name,
                 )

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import PreprocessError
+from ..errors import PreprocessError, fmt
 from .base import Geometry, _as_vec3, apply_linear
 
 
@@ -41,9 +41,7 @@ class Box(Geometry):
         lo = _as_vec3(lo, "lo", self.name)
         hi = _as_vec3(hi, "hi", self.name)
         if np.any(hi <= lo):
-            raise PreprocessError(
-                f"hi {tuple(hi)} must exceed lo {tuple(lo)} on every axis", self.name
-            )
+            raise PreprocessError(f"hi {fmt(hi)} must exceed lo {fmt(lo)} on every axis", self.name)
         self.lo, self.hi = lo, hi
 
     def _corners(self) -> np.ndarray:
