@@ -64,3 +64,16 @@ def test_staggered_fill_next_to_lattice_walls():
 
     d, _ = cKDTree(p.position[p.kind == 1]).query(p.position[p.kind == 0])
     assert d.min() >= 0.5 * DP
+
+
+def test_layers_punched_away_may_lie_outside_the_domain():
+    """An open tank: the roof layers are above the domain but punched, so the scene
+    builds; without the punch the tank reaches outside the domain."""
+    dom = ((-0.2, -0.2, -0.2), (1.2, 1.2, 1.0))
+    s = Scene(3, DP, dom)
+    s.boundary(Box((0, 0, 0), (1, 1, 1), name="tank"), layers=3)
+    with pytest.raises(PreprocessError, match="tank: boundary reaches outside the domain"):
+        s.build()
+    s.punch(Box((-0.2, -0.2, 1.0), (1.2, 1.2, 1.2), name="roof"), only="tank")
+    p = s.build()
+    assert p.position[:, 2].max() < 1.0
