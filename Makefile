@@ -88,10 +88,12 @@ test: build/.test-deps
 
 # ---------------------------------------------------------------- studies
 study: venv core
-	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(VENV)/bin/hydrosph study $(STUDY) --profile $(PROFILE)
+	HYDROSPH_SOLVER=$${HYDROSPH_SOLVER:-$(CURDIR)/$(SOLVER)} $(VENV)/bin/hydrosph study $(STUDY) \
+	  --profile $(PROFILE) $(foreach s,$(SET),--set $(s)) $(if $(EXECUTOR),--executor $(EXECUTOR))
 
 sweep: venv core
-	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(VENV)/bin/hydrosph sweep $(STUDY) --profile $(PROFILE)
+	HYDROSPH_SOLVER=$${HYDROSPH_SOLVER:-$(CURDIR)/$(SOLVER)} $(VENV)/bin/hydrosph sweep $(STUDY) \
+	  --profile $(PROFILE) $(foreach s,$(SET),--set $(s)) $(if $(EXECUTOR),--executor $(EXECUTOR))
 
 report: venv
 	$(VENV)/bin/hydrosph report $(STUDY)

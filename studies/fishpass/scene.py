@@ -72,8 +72,11 @@ def build_geometry(p) -> Scene:
         }
         for name, box in walls.items():
             box.name = f"wall{i}{name}"
-            scene.boundary(_tilt(box, angle), layers=3, direction="inward")
-            scene.unfill(_tilt(box, angle))
+            # The walls are thinner than dp (29 mm): layers around them, not inside, and
+            # the fluid lattice sites they take are unfilled. (The report used one layer
+            # of LJ particles at dp/2 spacing; that needs the LJ boundary model.)
+            scene.boundary(_tilt(box, angle), layers=2)
+            scene.unfill(_tilt(box, angle), distance=2.5 * dp)
     for i in range(1, p.n_pools + 1):
         xa = pool_x0(p, i)
         water = Box((xa, 0.0, 0.0), (xa + p.pool_length, W, p.water_depth), name=f"pool{i}")
