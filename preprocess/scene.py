@@ -7,10 +7,11 @@ so the result does not depend on the order of the calls:
 1. boundary layers of every ``boundary`` call, in call order; a particle within dp/2 of
    one from an earlier call is dropped (where walls meet, the first call's particle and
    group win);
-2. ``punch`` removes boundary particles inside its geometry (openings);
+2. ``punch`` removes boundary particles inside its geometry (openings); what is left must
+   lie inside the domain (layers an opening removes may lie outside it);
 3. fluid lattice sites of every ``fill`` call (duplicates between fills dropped);
 4. ``unfill`` removes fluid inside, or within a distance of, its geometry;
-5. checks: every object produced particles inside the domain, and no fluid particle is
+5. checks: every fill produced particles inside the domain, and no fluid particle is
    closer than dp/2 to a boundary particle (fluid overlapping a boundary without an
    unfill is an error, not something to tidy up silently).
 
@@ -523,48 +524,62 @@ class Scene:
             )
 
     def build(self) -> Particles:
-        """Build (or return the cached) particles; raises PreprocessError on bad input."""
+        """Build (or return the cached) particles; raises PreprocessError on bad input.
+        The steps are those of the module docstring."""
         if self._built is not None:
             return self._built
         t0 = time.perf_counter()
-        dim, dp = self.dimension, self.dp
-        radius = OVERLAP * dp
-        ops = self.operations
-
-        # 1. boundary layers
-        bnd: list[_Batch] = []
         occ_b = _Occupancy(self._lattice(), self.domain)
-        for i, op in enumerate(ops):
+        bnd = self._boundary_batches(occ_b)
+        self._punch(bnd, occ_b)
+        for b in bnd:
+            self._check_domain(b.pos, "boundary", self.operations[b.op].geom)
+        fl = self._fluid_batches()
+        self._unfill(fl)
+        self._check_overlap(fl, bnd, occ_b)
+        del occ_b
+        self._built = self._assemble(bnd, fl)
+        self._build_seconds = time.perf_counter() - t0
+        self._summary = self._make_summary(self._built, self._build_seconds)
+        return self._built
+
+    def _check_inward(self, op, pos):
+        g, dim, dp = op.geom, self.dimension, self.dp
+        b = g.bounds(dim)
+        # A half-space (plane, DEM bed: solid without end) is never too thin.
+        if b is None or not np.all(np.isfinite(np.concatenate(b))):
+            return
+        depth = None
+        if g.min_feature(dim) is None:
+            lo, hi = self._region(g)
+            depth = 0.0
+            for pts in self._lattice().sites(lo, hi):
+                d = g.layer_distance(pts, dim, dp)
+                if np.any(d < 0):
+                    depth = max(depth, float(-d[d < 0].min()))
+        self._check_thickness(op, depth)
+        if hasattr(g, "surface_samples") and len(pos):
+            self._check_thin_parts(g, pos, op.opts["layers"])
+
+    def _boundary_batches(self, occ_b: _Occupancy) -> list[_Batch]:
+        """Step 1: the layers of every boundary call, without duplicates."""
+        dim, dp = self.dimension, self.dp
+        bnd: list[_Batch] = []
+        for i, op in enumerate(self.operations):
             if op.kind != "boundary":
                 continue
             g, o = op.geom, op.opts
-            if o["method"] == "surface" and isinstance(g, PointCloud):
+            on_lat = o["method"] == "lattice"
+            if not on_lat and isinstance(g, PointCloud):
                 pos, nrm = pointcloud_layers(g, dp, dim, o["layers"], o["direction"])
-                on_lat = False
-            elif o["method"] == "surface":
+            elif not on_lat:
                 pos, nrm = sphere_layers(g, dp, dim, o["layers"], o["direction"])
-                on_lat = False
             else:
                 pos, nrm = lattice_layers(
                     g, self._lattice(), o["layers"], o["direction"], self.domain
                 )
-                on_lat = True
-            b = g.bounds(dim)
-            half_space = b is None or not np.all(np.isfinite(np.concatenate(b)))
-            # A half-space (plane, DEM bed: solid without end) is never too thin.
-            if o["direction"] == "inward" and not half_space:
-                depth = None
-                if g.min_feature(dim) is None:
-                    lo, hi = self._region(g)
-                    deepest = 0.0
-                    for pts in self._lattice().sites(lo, hi):
-                        d = g.layer_distance(pts, dim, dp)
-                        if np.any(d < 0):
-                            deepest = max(deepest, float(-d[d < 0].min()))
-                    depth = deepest
-                self._check_thickness(op, depth)
-                if hasattr(g, "surface_samples") and len(pos):
-                    self._check_thin_parts(g, pos, o["layers"])
+            if o["direction"] == "inward":
+                self._check_inward(op, pos)
             if len(pos) == 0:
                 raise PreprocessError(
                     "boundary produced no particles (is it thinner than dp or outside the domain?)",
@@ -576,13 +591,16 @@ class Scene:
                 keep = _first_of_coincident(pos, 1e-6 * dp)
                 pos, nrm = pos[keep], nrm[keep]
             if bnd:
-                keep = ~self._near(pos, on_lat, bnd, radius, occ_b)
+                keep = ~self._near(pos, on_lat, bnd, OVERLAP * dp, occ_b)
                 pos, nrm = pos[keep], nrm[keep]
             if on_lat:
                 occ_b.add(pos)
             bnd.append(_Batch(pos, i, on_lat, nrm=nrm))
+        return bnd
 
-        # 2. punch
+    def _punch(self, bnd: list[_Batch], occ_b: _Occupancy) -> None:
+        """Step 2: openings."""
+        ops = self.operations
         for op in ops:
             if op.kind != "punch":
                 continue
@@ -592,25 +610,23 @@ class Scene:
                     continue
                 cand = self._in_bounds(op.geom, b.pos, 0.0)
                 if len(cand):
-                    gone = cand[op.geom.contains(b.pos[cand], dim, dp)]
+                    gone = cand[op.geom.contains(b.pos[cand], self.dimension, self.dp)]
                     if b.on_lattice:
                         occ_b.remove(b.pos[gone])
                     keep = np.ones(len(b.pos), dtype=bool)
                     keep[gone] = False
                     b.pos, b.nrm = b.pos[keep], b.nrm[keep]
 
-        # Checked after punch: layers that an opening removes may lie outside the domain.
-        for b in bnd:
-            self._check_domain(b.pos, "boundary", ops[b.op].geom)
-
-        # 3. fluid
+    def _fluid_batches(self) -> list[_Batch]:
+        """Step 3: the lattice sites of every fill, without duplicates."""
+        dp = self.dp
         fl: list[_Batch] = []
         occ_f = _Occupancy(self._lattice(), self.domain)
-        for i, op in enumerate(ops):
+        for i, op in enumerate(self.operations):
             if op.kind != "fill":
                 continue
             g = op.geom
-            mf = g.min_feature(dim)
+            mf = g.min_feature(self.dimension)
             if mf is not None and mf < dp:
                 raise PreprocessError(
                     f"is {mf:.4g} m thin, less than dp = {dp:g} m: no fluid particle fits", g.name
@@ -623,14 +639,15 @@ class Scene:
             self._check_domain(pos, "fill", g)
             on_lat = op.opts["lattice"] == "cubic"
             if fl:
-                pos = pos[~self._near(pos, on_lat, fl, radius, occ_f)]
+                pos = pos[~self._near(pos, on_lat, fl, OVERLAP * dp, occ_f)]
             if on_lat:
                 occ_f.add(pos)
             fl.append(_Batch(pos, i, on_lat, vel=op.opts["velocity"]))
-        del occ_f
+        return fl
 
-        # 4. unfill: one removal mask per fill, applied once (no copy per unfill)
-        unfills = [op for op in ops if op.kind == "unfill"]
+    def _unfill(self, fl: list[_Batch]) -> None:
+        """Step 4: one removal mask per fill, applied once (no copy per unfill)."""
+        unfills = [op for op in self.operations if op.kind == "unfill"]
         for b in fl:
             if not len(b.pos) or not unfills:
                 continue
@@ -647,17 +664,19 @@ class Scene:
                 if not len(cand):
                     continue
                 pts = b.pos[cand]
-                rm = g.contains(pts, dim, dp)
+                rm = g.contains(pts, self.dimension, self.dp)
                 if dist > 0:
                     rm |= self._within(g, pts, dist)
                 gone[cand[rm]] = True
             b.pos = b.pos[~gone]
 
-        # 5. fluid overlapping boundary
+    def _check_overlap(self, fl: list[_Batch], bnd: list[_Batch], occ_b: _Occupancy) -> None:
+        """Step 5: no fluid particle closer than dp/2 to a boundary particle."""
+        ops = self.operations
         for b in fl:
             if not len(b.pos) or not bnd:
                 continue
-            bad = self._near(b.pos, b.on_lattice, bnd, radius, occ_b)
+            bad = self._near(b.pos, b.on_lattice, bnd, OVERLAP * self.dp, occ_b)
             if np.any(bad):
                 p = b.pos[bad]
                 allb = np.concatenate([x.pos for x in bnd])
@@ -672,35 +691,31 @@ class Scene:
                     ops[b.op].geom.name,
                 )
 
-        pos = (
-            np.concatenate([b.pos for b in bnd] + [b.pos for b in fl])
-            if bnd or fl
-            else np.zeros((0, 3))
-        )
-        nb = sum(len(b.pos) for b in bnd)
-        normal = np.zeros_like(pos)
-        if bnd:
-            normal[:nb] = np.concatenate([b.nrm for b in bnd])
-        velocity = np.zeros_like(pos)
-        k = nb
-        for b in fl:
-            velocity[k : k + len(b.pos)] = b.vel
-            k += len(b.pos)
-        kind = np.zeros(len(pos), dtype=np.uint8)
-        kind[:nb] = 1
-        group = np.zeros(len(pos), dtype=np.int32)
-        source = np.zeros(len(pos), dtype=np.int32)
-        k = 0
-        for b in bnd + fl:
-            group[k : k + len(b.pos)] = ops[b.op].opts.get("group", 0)
-            source[k : k + len(b.pos)] = b.op
-            k += len(b.pos)
-        if len(pos) == 0:
+    def _assemble(self, bnd: list[_Batch], fl: list[_Batch]) -> Particles:
+        """The particle arrays, boundary rows first."""
+        batches = bnd + fl
+        n = sum(len(b.pos) for b in batches)
+        if n == 0:
             raise PreprocessError("the scene has no particles: add fill or boundary calls", "Scene")
-        self._built = Particles(pos, normal, velocity, kind, group, source)
-        self._build_seconds = time.perf_counter() - t0
-        self._summary = self._make_summary(self._built, self._build_seconds)
-        return self._built
+        nb = sum(len(b.pos) for b in bnd)
+        pos = np.concatenate([b.pos for b in batches])
+        normal = np.zeros_like(pos)
+        velocity = np.zeros_like(pos)
+        kind = np.zeros(n, dtype=np.uint8)
+        kind[:nb] = 1
+        group = np.zeros(n, dtype=np.int32)
+        source = np.zeros(n, dtype=np.int32)
+        k = 0
+        for b in batches:
+            rows = slice(k, k + len(b.pos))
+            if b.nrm is not None:
+                normal[rows] = b.nrm
+            if b.vel is not None:
+                velocity[rows] = b.vel
+            group[rows] = self.operations[b.op].opts.get("group", 0)
+            source[rows] = b.op
+            k += len(b.pos)
+        return Particles(pos, normal, velocity, kind, group, source)
 
     def _in_bounds(self, g, pts, margin, xsort=None):
         """Indices of the points in the bounding box of ``g`` grown by ``margin``: the only

@@ -183,8 +183,8 @@ class Mesh(Geometry):
         n[ok] /= d[ok, None]
         n[inside] *= -1.0
         if np.any(~ok):
-            # On the surface itself: the face normal, oriented like its neighbours' answer
-            # is unknowable here, so use the winding order of the file.
+            # On the surface itself there is no side to point away from: take the face
+            # normal in the file's winding order (outward for a consistently wound mesh).
             tri = self.world_vertices[self.faces[t[~ok]]]
             fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
             n[~ok] = fn / np.linalg.norm(fn, axis=1, keepdims=True)
