@@ -121,6 +121,7 @@ profiles:
   full:
     note: "Full profile: dp = 0.01 m (about 1.4 M particles), 6 s, on the GPU."
     backend: auto
+    time: {checkpoint_interval: 0.5}   # s; an interrupted solve restarts from the last one
     physics: {dp: 0.01}
     execution: {runtime_min: 720, mem_mb: 16000}
     sweep:

@@ -90,4 +90,5 @@ profiles:
   full:
     note: "Full 9-pool model, dp = 0.02 m, 20 s (the report's production run: 4 mm)."
     backend: auto
+    time: {checkpoint_interval: 1.0}   # s; an interrupted solve restarts from the last one
     execution: {runtime_min: 1440, mem_mb: 32000}

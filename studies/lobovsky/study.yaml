@@ -99,5 +99,6 @@ profiles:
     note: "Full profile: 3D, 0.15 m wide, dp = 4 mm (about 420 000 water particles)."
     dimension: 3
     backend: auto
+    time: {checkpoint_interval: 0.1}   # s; an interrupted solve restarts from the last one
     physics: {dp: 0.004}
     execution: {runtime_min: 600, mem_mb: 16000}
