@@ -793,7 +793,9 @@ class Scene:
             objects=objects,
             min_feature_particles=best,
             min_feature_object=best_name,
-            estimated_gpu_bytes=estimate_gpu_bytes(len(p), lo, hi, 1.3 * self.dp, self.dimension),
+            estimated_gpu_bytes=estimate_gpu_bytes(
+                len(p), lo, hi, self._h, self.dimension, self._probe_samples()
+            ),
             build_seconds=seconds,
             probes={
                 "gauges": list(self.probes.gauge_names),
@@ -807,6 +809,20 @@ class Scene:
             + [f"{z.kind} {z.name}" for z in self.zones]
             + [f"section {s.name}" for s in self.sections],
         )
+
+    #: Smoothing length used for the memory estimate until write_case knows the real one.
+    _h_default_factor = 1.3
+
+    @property
+    def _h(self) -> float:
+        return getattr(self, "_h_case", None) or self._h_default_factor * self.dp
+
+    def _probe_samples(self) -> int:
+        pr = self.probes
+        n = len(pr.point_names)
+        for p, zmax in zip(pr.gauge_positions, pr.gauge_z_max, strict=True):
+            n += int((zmax - p[2]) / (0.5 * self.dp)) + 1
+        return n
 
     def summary(self) -> Summary:
         """Counts per role and object, smallest feature in particles, GPU memory estimate."""
@@ -877,6 +893,9 @@ class Scene:
 
         self._refuse_unsupported()
         cfg = self.resolve_config(physics)
+        if isinstance(cfg.get("h"), int | float) and cfg["h"] > 0 and cfg["h"] != self._h:
+            self._h_case = float(cfg["h"])
+            self._summary = None  # the memory estimate depends on h
         p = self.build()
         try:
             rho0 = float(cfg["rho0"])

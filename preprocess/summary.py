@@ -6,15 +6,18 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-#: Estimated solver memory per particle on the GPU (bytes). Structure of arrays in float64:
-#: position, velocity, density, mass (64 B), kind and group (5 B), the predictor-corrector
-#: copies of position, velocity and density (56 B), accelerations and density rates
-#: (32 B), pressure (8 B), cell index and sort permutation (16 B), and a second buffer for
-#: reordering the sorted arrays (about 120 B). No neighbour lists. An estimate to be
-#: replaced by the solver's measured ``peak_device_bytes`` once it reports it.
-BYTES_PER_PARTICLE = 300
-#: Cell start/end tables of the uniform grid (cells of size 2h), two int32 per cell.
-BYTES_PER_CELL = 8
+#: Solver device memory per particle (bytes), as the solver itself estimates it
+#: (core/src/solver/grid_setup.h, ``kDeviceBytesPerParticle`` + the radix-sort workspace):
+#: positions A, B and a sort spare (3 x 24 B), five float4 arrays (velocity-density A, B,
+#: spare, cell-position, acceleration; 80 B), dt terms 8, mass + spare 8, kind + spare 2,
+#: group, id, int spare 12, sort keys and permutation with spares 16, sort workspace 8.
+BYTES_PER_PARTICLE = 3 * 24 + 5 * 16 + 8 + 8 + 2 + 12 + 16 + 8
+#: Cell start table of the uniform grid (cells of size 2h), one uint32 per cell.
+BYTES_PER_CELL = 4
+#: One probe sample (a point probe, or one dp/2 step of a gauge line).
+BYTES_PER_PROBE_SAMPLE = 48
+#: Fixed allowance of the solver's estimate (reductions, flags, small buffers).
+BYTES_FIXED = 16 << 20
 
 
 @dataclass
@@ -82,17 +85,27 @@ class Summary:
             lines.append("not writable to a schema-1 case: " + ", ".join(self.declared_unsupported))
         lines.append(
             f"estimated GPU memory: {self.estimated_gpu_bytes / 2**30:.2f} GiB "
-            f"({BYTES_PER_PARTICLE} B/particle estimate)"
+            f"({BYTES_PER_PARTICLE} B/particle, the solver's estimate)"
         )
         lines.append(f"built in {self.build_seconds:.1f} s")
         return "\n".join(lines)
 
 
-def estimate_gpu_bytes(n_particles: int, domain_min, domain_max, h: float, dim: int) -> int:
+def estimate_gpu_bytes(
+    n_particles: int, domain_min, domain_max, h: float, dim: int, probe_samples: int = 0
+) -> int:
+    """The solver's device-memory estimate for a case (same formula as
+    ``estimate_bytes`` in core/src/solver/grid_setup.h); the measured figure is the
+    ``peak_device_bytes`` of results.h5."""
     ext = np.asarray(domain_max, dtype=float) - np.asarray(domain_min, dtype=float)
     axes = [0, 2] if dim == 2 else [0, 1, 2]
-    cells = int(np.prod(np.ceil(ext[axes] / (2.0 * h))))
-    return int(n_particles * BYTES_PER_PARTICLE + cells * BYTES_PER_CELL)
+    cells = int(np.prod(np.maximum(1, np.ceil(ext[axes] / (2.0 * h)))))
+    return int(
+        n_particles * BYTES_PER_PARTICLE
+        + (cells + 1) * BYTES_PER_CELL
+        + probe_samples * BYTES_PER_PROBE_SAMPLE
+        + BYTES_FIXED
+    )
 
 
 def quicklook(
