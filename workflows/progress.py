@@ -101,6 +101,8 @@ class Progress:
         for rid, (state, detail) in states.items():
             if state in STAGES:
                 table.add_row(rid, state, detail)
+        if states and all(s in ("done", "failed") for s, _ in states.values()):
+            table.add_row("(all runs)", "report", "")
         return table
 
     def update(self) -> None:

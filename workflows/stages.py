@@ -346,7 +346,10 @@ def stage_solve(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict
             checkpoint.stat().st_mtime > prev.get("started", float("inf"))
         )
     if not restart:
+        # A fresh solve: the partial results of an interrupted attempt go too (a restart
+        # needs them: the solver continues results.h5.part from the checkpoint).
         checkpoint.unlink(missing_ok=True)
+        (run_dir / "results.h5.part").unlink(missing_ok=True)
     # An old results.h5 must not survive a failing re-solve looking finished.
     for stale in (results, run_dir / "results.h5.failed", run_dir / "results.xdmf"):
         stale.unlink(missing_ok=True)
@@ -368,6 +371,7 @@ def stage_solve(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict
         if code == 2 and restart:
             say("restart refused by the solver; solving from the start")
             checkpoint.unlink(missing_ok=True)
+            (run_dir / "results.h5.part").unlink(missing_ok=True)
             code, lines, wall = _run_solver(base, env, run_dir, say)
     (run_dir / "solve.progress").unlink(missing_ok=True)
     if code != 0:

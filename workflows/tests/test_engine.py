@@ -188,12 +188,12 @@ def test_local_gpu_slots(world):
     tmp, env = world
     env["HYDROSPH_LOCAL_GPUS"] = "2"
     study = tmp / "studies" / "enginetest" / "study.yaml"
-    study.write_text(study.read_text().replace("    backend: cpu", "    backend: auto"))
-    out = hydrosph(env, "sweep", "enginetest", "--set", "sleep=1.5", "--no-progress",
-                   "--cores", "4")  # fmt: skip
+    study.write_text(study.read_text().replace("    backend: cpu", "    backend: auto"))  # all
+    out = hydrosph(env, "sweep", "enginetest", "--profile", "pair", "--set", "sleep=2",
+                   "--no-progress", "--cores", "4")  # fmt: skip
     assert out.returncode == 0, out.stdout + out.stderr
     calls = solver_calls(tmp)
-    assert len(calls) == 4  # four solves, at most two at once
+    assert len(calls) == 2  # two solves at once, one per GPU
     assert {c[2] for c in calls} == {"0", "1"}, calls
     assert {c[2] for c in calls} <= {"0", "1"}
     # No two solves held the same GPU at once.

@@ -10,6 +10,7 @@ Slurm's CUDA_VISIBLE_DEVICES reaches the solver.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -60,5 +61,30 @@ def test_sweep_through_slurm(tmp_path):
         assert (
             "Nothing to be done" in (tmp_path / "runs" / "enginetest" / "snakemake.log").read_text()
         )
+    for name, proc in cluster.procs.items():
+        assert proc.poll() is not None, f"{name} (pid {proc.pid}) still running"
+
+
+def test_real_study_sweep_through_slurm(tmp_path):
+    """The koshizuka quick study (the real preprocess, solver, validation) on Slurm."""
+    from hydrosph.workflows.stages import solver_path  # noqa: PLC0415
+
+    solver = solver_path()
+    if not solver.is_file():
+        pytest.skip(f"solver binary {solver} not built (make core, or set HYDROSPH_SOLVER)")
+    env = dict(os.environ)
+    env.update(HYDROSPH_RUNS=str(tmp_path / "runs"), HYDROSPH_REPORTS=str(tmp_path / "reports"),
+               HYDROSPH_SOLVER=str(solver))  # fmt: skip
+    with SlurmCluster(tmp_path / "slurm") as cluster:
+        env["SLURM_CONF"] = cluster.env["SLURM_CONF"]
+        env["PATH"] = cluster.env["PATH"]
+        cmd = [sys.executable, "-m", "hydrosph.workflows", "study", "koshizuka",
+               "--executor", "slurm", "--no-progress"]  # fmt: skip
+        out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=400)
+        assert out.returncode == 0, out.stdout + out.stderr + cluster.logs()
+        assert "1/1 runs ok" in out.stdout
+        assert (tmp_path / "reports" / "koshizuka" / "index.html").exists()
+        solve = json.loads((tmp_path / "runs" / "koshizuka" / "base" / "solve.json").read_text())
+        assert solve["status"] == "ok" and solve["backend"] == "cpu"
     for name, proc in cluster.procs.items():
         assert proc.poll() is not None, f"{name} (pid {proc.pid}) still running"
