@@ -112,3 +112,14 @@ def test_koshizuka_quick_end_to_end(tmp_path):
 
 
 __all__ = ["Path"]
+
+
+def test_real_blow_up_is_reported(tmp_path):
+    """The real solver blows up at a far too low sound speed: the run is marked failed
+    with the solver's own message, in the summary and in the report."""
+    _need_solver()
+    out = _hydrosph(tmp_path, "study", "koshizuka", "--set", "physics.c0_factor=0.5")
+    assert out.returncode == 1, out.stdout + out.stderr
+    assert "hydrosph-solve exited 3 (blow-up)" in out.stdout
+    page = (tmp_path / "reports" / "koshizuka" / "index.html").read_text()
+    assert "exited 3 (blow-up)" in page and "max_speed" in page

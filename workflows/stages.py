@@ -20,6 +20,7 @@ import hashlib
 import importlib.util
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -317,9 +318,16 @@ def gpu_slot(count: int):
         time.sleep(1.0)
 
 
+_PROGRESS = re.compile(r"^\s*(progress\b|t = \S+ / \S+ s\b)")
+
+
 def _solver_message(lines: list[str], code: int) -> str:
-    meaningful = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("progress")]
-    tail = " | ".join(meaningful[-4:]) if meaningful else "(no message on stderr)"
+    """The solver's own message: its 'hydrosph-solve: ...' lines, else its last lines
+    that are not progress lines."""
+    own = [ln.strip() for ln in lines if ln.strip().startswith("hydrosph-solve:")]
+    other = [ln.strip() for ln in lines if ln.strip() and not _PROGRESS.match(ln)]
+    picked = own[-3:] or other[-4:]
+    tail = " | ".join(picked) if picked else "(no message on stderr)"
     return f"hydrosph-solve exited {code} ({SOLVER_EXIT.get(code, 'unexpected')}): {tail}"
 
 
