@@ -6,6 +6,7 @@ project(hydrosph LANGUAGES C CXX)
 
 option(HYDROSPH_CUDA "Build the CUDA backend" OFF)
 option(HYDROSPH_TESTS "Build the tests" ON)
+option(HYDROSPH_NO_LDG "Plain loads instead of __ldg in the pair loop (benchmark comparison)" OFF)
 set(HYDROSPH_GTEST_SOURCE "" CACHE PATH "GoogleTest source tree to build (where no GTest package is installed)")
 
 set(CMAKE_CXX_STANDARD 17)
@@ -55,6 +56,9 @@ if(HYDROSPH_CUDA)
   target_compile_options(hydrosph_core PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -lineinfo -Xcompiler=-fopenmp>)
   target_compile_definitions(hydrosph_core PUBLIC HYDROSPH_WITH_CUDA=1)
+  if(HYDROSPH_NO_LDG)
+    target_compile_definitions(hydrosph_core PRIVATE HYDROSPH_NO_LDG=1)
+  endif()
 else()
   target_sources(hydrosph_core PRIVATE src/solver/solver_nocuda.cpp)
 endif()

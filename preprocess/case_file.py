@@ -25,6 +25,7 @@ VISCOSITIES = ("artificial", "laminar")
 DIFFUSIONS = ("none", "molteni_colagrossi2009", "fourtakas2019")
 BOUNDARIES = ("dbc",)
 FRICTIONS = ("full", "no_tangential", "no_viscous")
+WALL_VELOCITIES = ("zero", "adami2012")
 INTEGRATORS = ("predictor_corrector", "symplectic")
 RESERVED_GROUPS = ("planes", "bodies", "inlets", "outlets", "motions")
 
@@ -47,6 +48,7 @@ CONFIG_SCHEMA: dict[str, tuple[str, object, str]] = {
     "delta": ("float", "if diffusion", ""),
     "boundary": ("str", True, ""),
     "boundary_friction": ("str", False, ""),
+    "wall_velocity": ("str", False, ""),
     "integrator": ("str", True, ""),
     "cfl": ("float", False, ""),
     "dt_force_factor": ("float", False, ""),
@@ -160,6 +162,13 @@ def validate_config(config: dict) -> dict:
     choice("integrator", INTEGRATORS)
     if "boundary_friction" in out:
         choice("boundary_friction", FRICTIONS)
+    if "wall_velocity" in out:
+        choice("wall_velocity", WALL_VELOCITIES)
+        if out["wall_velocity"] == "adami2012" and out["viscosity"] != "laminar":
+            raise _err(
+                "/config attribute 'wall_velocity'",
+                "'adami2012' acts on the laminar viscous term: it needs viscosity = 'laminar'",
+            )
     if out["dimension"] not in (2, 3):
         raise _err("/config attribute 'dimension'", f"must be 2 or 3, got {out['dimension']}")
     if out["viscosity"] == "artificial":

@@ -47,6 +47,18 @@ HYDROSPH_HD uint32_t float_as_uint(float f) {
 #endif
 }
 
+// Read-only load of a particle record: through the GPU's non-coherent (texture) path when
+// the compiler cannot prove the array is read-only (-DHYDROSPH_NO_LDG turns it off for
+// the benchmark's comparison); a plain load on the CPU.
+HYDROSPH_HD float4v load_ro(const float4v* p) {
+#if defined(__CUDA_ARCH__) && !defined(HYDROSPH_NO_LDG)
+  const float4 v = __ldg(reinterpret_cast<const float4*>(p));
+  return float4v{v.x, v.y, v.z, v.w};
+#else
+  return *p;
+#endif
+}
+
 HYDROSPH_HD bool finite_hd(float v) {
 #if defined(__CUDA_ARCH__)
   return isfinite(v);

@@ -39,7 +39,7 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
         const int x1 = cx + 1 < g.n[0] ? cx + 1 : g.n[0] - 1;
         const uint32_t e = cell_start[row + uint32_t(x1) + 1];
         for (uint32_t j = cell_start[row + uint32_t(x0)]; j < e; ++j) {
-          const float4v q = poscell[j];
+          const float4v q = load_ro(poscell + j);
           const int dx = int(float_as_uint(q.w) - row) - cx;
           visit(j, p.x - q.x - float(dx) * g.cs[0], p.y - q.y - oy, p.z - q.z - oz);
         }
@@ -50,7 +50,7 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
           const float ox = float(dx) * g.cs[0];
           const uint32_t e = cell_start[c + 1];
           for (uint32_t j = cell_start[c]; j < e; ++j) {
-            const float4v q = poscell[j];
+            const float4v q = load_ro(poscell + j);
             visit(j, p.x - q.x - ox, p.y - q.y - oy, p.z - q.z - oz);
           }
         }

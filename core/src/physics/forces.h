@@ -52,7 +52,7 @@ struct ForcesEvaluator {
       if (r2 >= p.support2 || r2 < 1e-18f) return;  // outside the support, or i itself
       const uint8_t kj = a.kind[j];
       if (!fluid_i && kj != kFluid) return;  // boundary-boundary pairs do not interact
-      const float4v vj = a.velrho[j];
+      const float4v vj = load_ro(a.velrho + j);
       const float mj = a.mass[j];
       const float r = sqrtf(r2);
       const float f = kern.f(r);
