@@ -32,6 +32,12 @@ echo "== benchmark"
 python3 bench/run.py --solver build/cuda/hydrosph-solve --backend cuda --cases "$cases" \
   --steps "$steps" --work /tmp/hydrosph-bench --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"
 if [ "${3:-}" = "profile" ]; then
+  echo "== the same 1 M case with plain loads instead of __ldg (side by side)"
+  cmake -S core -B build/cuda-noldg -DCMAKE_BUILD_TYPE=Release -DHYDROSPH_CUDA=ON -DHYDROSPH_TESTS=OFF \
+    -DHYDROSPH_NO_LDG=ON -DCMAKE_CUDA_ARCHITECTURES=90 >"$out/build-noldg.txt" 2>&1 &&
+    cmake --build build/cuda-noldg -j16 >>"$out/build-noldg.txt" 2>&1 &&
+    python3 bench/run.py --solver build/cuda-noldg/hydrosph-solve --backend cuda --cases spheric2_1M \
+      --steps "$steps" --work /tmp/hydrosph-bench --json "$out/bench-noldg.json" 2>&1 | tail -1
   echo "== profile of the force kernel (Nsight Compute), 1 M particles"
   mkdir -p /tmp/hydrosph-prof
   ncu --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
