@@ -16,6 +16,7 @@
 #include "physics/integrators.h"
 #include "physics/no_slip_adami2012.h"
 #include "physics/probes.h"
+#include "physics/time_step.h"
 #include "solver/device_array.h"
 #include "solver/grid_setup.h"
 #include "solver/model_dispatch.h"
@@ -292,18 +293,9 @@ class SolverImpl final : public Solver {
     ++force_evals_;
   }
 
-  // Adaptive time step (report section 2.3; Monaghan & Kos 1999 for the CFL part):
-  //   dt = min( cfl h / max_i(c_i + max_j h|v.r|/(r^2+eta^2)),
-  //             dt_force_factor sqrt(h / max_i |a_i|),  dt_viscous_factor h^2 / nu ).
   double time_step() {
     const float2v m = B::max2(dtterm_.data(), n_, ws_);
-    const double h = cfg_.h;
-    double dt = cfg_.cfl * h / double(m.y);
-    if (m.x > 0) dt = std::min(dt, cfg_.dt_force_factor * std::sqrt(h / double(m.x)));
-    if (cfg_.viscosity == ViscosityType::laminar && cfg_.nu > 0)
-      dt = std::min(dt, cfg_.dt_viscous_factor * h * h / cfg_.nu);
-    if (!(m.x == m.x) || !(m.y == m.y)) return std::nan("");
-    return dt;
+    return adaptive_time_step(cfg_, m.x, m.y);
   }
 
   ProbeSample sample_probes() {
