@@ -22,6 +22,14 @@ HAVE_NVCC := $(shell command -v nvcc >/dev/null 2>&1 && echo yes)
 BUILD_CPU  := build/cpu
 BUILD_CUDA := build/cuda
 SOLVER     := $(BUILD_CPU)/hydrosph-solve
+# Studies use the CUDA build where nvcc exists (it runs on the CPU when no GPU is present).
+ifeq ($(HAVE_NVCC),yes)
+STUDY_CORE   := core-cuda
+STUDY_SOLVER := $(BUILD_CUDA)/hydrosph-solve
+else
+STUDY_CORE   := core
+STUDY_SOLVER := $(SOLVER)
+endif
 
 .PHONY: help setup system-deps venv core core-cuda test test-core test-python study sweep \
         report bench format lock clean
@@ -87,12 +95,12 @@ test: build/.test-deps
 	$(MAKE) test-python
 
 # ---------------------------------------------------------------- studies
-study: venv core
-	HYDROSPH_SOLVER=$${HYDROSPH_SOLVER:-$(CURDIR)/$(SOLVER)} $(VENV)/bin/hydrosph study $(STUDY) \
+study: venv $(STUDY_CORE)
+	HYDROSPH_SOLVER=$${HYDROSPH_SOLVER:-$(CURDIR)/$(STUDY_SOLVER)} $(VENV)/bin/hydrosph study $(STUDY) \
 	  --profile $(PROFILE) $(foreach s,$(SET),--set $(s)) $(if $(EXECUTOR),--executor $(EXECUTOR))
 
-sweep: venv core
-	HYDROSPH_SOLVER=$${HYDROSPH_SOLVER:-$(CURDIR)/$(SOLVER)} $(VENV)/bin/hydrosph sweep $(STUDY) \
+sweep: venv $(STUDY_CORE)
+	HYDROSPH_SOLVER=$${HYDROSPH_SOLVER:-$(CURDIR)/$(STUDY_SOLVER)} $(VENV)/bin/hydrosph sweep $(STUDY) \
 	  --profile $(PROFILE) $(foreach s,$(SET),--set $(s)) $(if $(EXECUTOR),--executor $(EXECUTOR))
 
 report: venv

@@ -166,6 +166,11 @@ def simulated_series(source: Results | xr.Dataset, sim: dict) -> xr.DataArray:
             da = da.sel(component=comp)
         else:
             raise LabSpecError(f"component must be x, y, z or magnitude, not {comp!r}")
+    if q == "pressure":
+        # A dry point probe (NaN: no fluid within the kernel support) is a sensor out of the
+        # water: it reads 0 Pa gauge (the solver's pressure is gauge pressure, P = 0 at rho0).
+        dry = int(da.isnull().sum())
+        da = da.fillna(0.0).assign_attrs(da.attrs, dry_samples_as_zero=dry)
     keep = da.attrs
     da = da.reset_coords(drop=True) * float(sim.get("scale", 1.0))
     da.attrs = keep

@@ -24,6 +24,7 @@ void usage(FILE* f) {
       "  --restart         continue from a checkpoint, bit-identical to an uninterrupted run\n"
       "  --check           validate the case and exit (0 valid, 2 invalid)\n"
       "  --max-steps N     stop after N steps (smoke runs)\n"
+      "  --features        print the optional features of this build and exit\n"
       "exit codes: 0 done, 2 bad input, 3 blow-up, 4 out of memory / no device, 1 other\n",
       f);
 }
@@ -51,6 +52,12 @@ int main(int argc, char** argv) {
       };
       if (a == "-h" || a == "--help") {
         usage(stdout);
+        return 0;
+      } else if (a == "--features") {
+        // Optional features this build provides (workflows check a study's needs against
+        // it). v1 has none of: lj_planes lj_boundary_particles inlets outlets
+        // sps_turbulence moving_bodies mpi.
+        std::printf("%s\n", cuda_available() ? "cuda" : "");
         return 0;
       } else if (a == "--version") {
         std::printf("hydrosph-solve %s\n", code_version().c_str());
