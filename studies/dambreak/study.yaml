@@ -102,9 +102,9 @@ profiles:
       c0_factor 15 and an end time of 1.0 s instead of 6 s, so that it runs on 2 CPU
       cores in a few minutes. The wetting of H2 and H3 and the impact on the box (P1 peak
       at 0.415 s in the lab) lie inside 1.0 s; the return wave does not. It compares the
-      water heights H1-H4 only: at this dp the box-face pressure probes are dry (NaN, no
-      fluid within the kernel support) until the water arrives, and hydrosph.validation
-      refuses NaN series, so P1-P4 are left to the full profile.
+      water heights H1-H4 only: at dp = 0.05 m the 0.161 m high box face holds about
+      three particles and the pressure sensors 0.04 m apart are not resolved, so P1-P4
+      are left to the full profile (a dry pressure probe reads 0 Pa gauge there).
     backend: cpu
     physics: {dp: 0.05, c0_factor: 15}
     time: {end: 1.0, output_interval: 0.25, probe_interval: 0.01}
