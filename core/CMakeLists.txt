@@ -6,6 +6,10 @@ project(hydrosph LANGUAGES C CXX)
 
 option(HYDROSPH_CUDA "Build the CUDA backend" OFF)
 option(HYDROSPH_TESTS "Build the tests" ON)
+# --use_fast_math (approximate division and sqrt, as DualSPHysics builds): +22 % force
+# evaluations/s on an H100 at 1 M particles, physics tests and the CPU/CUDA agreement test
+# unchanged (docs/benchmarks.md). OFF gives IEEE division and sqrt.
+option(HYDROSPH_FAST_MATH "nvcc --use_fast_math for the CUDA backend" ON)
 option(HYDROSPH_NO_LDG "Plain loads instead of __ldg in the pair loop (benchmark comparison)" OFF)
 set(HYDROSPH_GTEST_SOURCE "" CACHE PATH "GoogleTest source tree to build (where no GTest package is installed)")
 
@@ -56,6 +60,9 @@ if(HYDROSPH_CUDA)
   target_compile_options(hydrosph_core PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -lineinfo -Xcompiler=-fopenmp>)
   target_compile_definitions(hydrosph_core PUBLIC HYDROSPH_WITH_CUDA=1)
+  if(HYDROSPH_FAST_MATH)
+    target_compile_options(hydrosph_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--use_fast_math>)
+  endif()
   if(HYDROSPH_NO_LDG)
     target_compile_definitions(hydrosph_core PRIVATE HYDROSPH_NO_LDG=1)
   endif()

@@ -1,6 +1,7 @@
 """2D dam break: surge front against Koshizuka & Oka 1996 and Martin & Moyce 1952, and
 the impact on the far wall (a hard case: full-speed impact)."""
 
+import os
 from pathlib import Path
 
 import h5py
@@ -11,7 +12,11 @@ from casegen import G, REPO, run_solver
 from cases import dam_break_2d
 
 L = 0.146  # column width (Koshizuka & Oka 1996), m
-DATA = REPO.parent / "shared" / "data" / "digitized_dambreak"
+DATA = (
+    Path(os.environ["HYDROSPH_SHARED_DATA"])
+    if "HYDROSPH_SHARED_DATA" in os.environ
+    else REPO.parent / "shared" / "data"
+) / "digitized_dambreak"
 
 
 def _lab(name):

@@ -46,8 +46,9 @@ Handle open_file_read(const std::string& path) {
 }
 
 Handle create_file(const std::string& path) {
+  Quiet q;
   Handle f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-  if (!f) throw std::runtime_error("cannot create " + path);
+  if (!f) throw ResourceError("cannot create " + path + " (is the folder writable?)");
   return f;
 }
 

@@ -95,6 +95,10 @@ void create_probe_layout(hid_t f, const CaseProbes& q) {
 
 ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const Solver& s)
     : final_(final_path), case_(c) {
+  // the output folder is made if missing (a run folder of a fresh study)
+  const fs::path dir = fs::path(final_path).parent_path();
+  std::error_code ec;
+  if (!dir.empty()) fs::create_directories(dir, ec);
   file_ = h5::create_file(part_path());
   const hid_t f = file_.id();
   h5::write_attr(f, "schema", std::string("hydrosph-results"));
