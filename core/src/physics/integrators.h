@@ -33,6 +33,15 @@ HYDROSPH_HD bool finite4(const float4v& v) {
   return finite_hd(v.x) && finite_hd(v.y) && finite_hd(v.z) && finite_hd(v.w);
 }
 
+// Dynamic boundary particle in a predictor: position kept, velocity zero, density
+// clamped from below at rho0 (see the file comment).
+HYDROSPH_HD void boundary_half_step(const StageArgs& s, uint32_t i, float rho_pred) {
+  const float rho = fmax_hd(rho_pred, s.rho0);
+  s.pos_b[i] = s.pos_a[i];
+  s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
+  if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
+}
+
 // Predictor-corrector, predictor:  V* = V_n + F* dt/2,  X* = X_n + V* dt/2,
 // rho* = rho_n + D* dt/2. Particles stay in the cell they were sorted into.
 struct PredictorPC {
@@ -53,10 +62,7 @@ struct PredictorPC {
       s.poscell[i] = grid.relocate_in_cell(x, cell);
       if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
     } else {
-      const float rho = fmax_hd(v0.w + acc.w * hdt, s.rho0);
-      s.pos_b[i] = s.pos_a[i];
-      s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
-      if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
+      boundary_half_step(s, i, v0.w + acc.w * hdt);
     }
   }
 };
@@ -112,10 +118,7 @@ struct PredictorSymplectic {
       s.poscell[i] = grid.relocate_in_cell(x, cell);
       if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
     } else {
-      const float rho = fmax_hd(v0.w + acc.w * hdt, s.rho0);
-      s.pos_b[i] = s.pos_a[i];
-      s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
-      if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
+      boundary_half_step(s, i, v0.w + acc.w * hdt);
     }
   }
 };
