@@ -42,11 +42,14 @@ HYDROSPH_HD void boundary_half_step(const StageArgs& s, uint32_t i, float rho_pr
   if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
 }
 
-// Predictor-corrector, predictor:  V* = V_n + F* dt/2,  X* = X_n + V* dt/2,
-// rho* = rho_n + D* dt/2. Particles stay in the cell they were sorted into.
-struct PredictorPC {
+// The predictor of both schemes (particles stay in the cell they were sorted into):
+//   predictor-corrector (report 2.3): V* = V_n + F* dt/2,  X* = X_n + V* dt/2,
+//   symplectic:                       V = V_n + F_n dt/2,  X = X_n + V_n dt/2,
+//   and rho = rho_n + D dt/2 in both.
+struct Predictor {
   StageArgs s;
   CellGrid grid;
+  bool move_with_predicted_velocity;  // true: predictor-corrector; false: symplectic
   HYDROSPH_HD void operator()(uint32_t i) const {
     const float4v v0 = s.velrho_a[i];
     const float4v acc = s.ace[i];
@@ -54,9 +57,10 @@ struct PredictorPC {
     const uint32_t cell = float_as_uint(s.poscell[i].w);
     if (s.kind[i] == kFluid) {
       const float4v v{v0.x + acc.x * hdt, v0.y + acc.y * hdt, v0.z + acc.z * hdt, v0.w + acc.w * hdt};
+      const float4v& u = move_with_predicted_velocity ? v : v0;
       const double3v x0 = s.pos_a[i];
-      const double3v x{x0.x + double(v.x) * (0.5 * s.dt), x0.y + double(v.y) * (0.5 * s.dt),
-                       x0.z + double(v.z) * (0.5 * s.dt)};
+      const double3v x{x0.x + double(u.x) * (0.5 * s.dt), x0.y + double(u.y) * (0.5 * s.dt),
+                       x0.z + double(u.z) * (0.5 * s.dt)};
       s.pos_b[i] = x;
       s.velrho_b[i] = v;
       s.poscell[i] = grid.relocate_in_cell(x, cell);
@@ -94,31 +98,6 @@ struct CorrectorPC {
       const float rho = fmax_hd(v0.w + acc.w * dt, s.rho0);
       s.velrho_a[i].w = rho;
       if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
-    }
-  }
-};
-
-// Symplectic, predictor:  X_{n+1/2} = X_n + dt/2 V_n,  V_{n+1/2} = V_n + dt/2 F_n,
-// rho_{n+1/2} = rho_n + dt/2 D_n.
-struct PredictorSymplectic {
-  StageArgs s;
-  CellGrid grid;
-  HYDROSPH_HD void operator()(uint32_t i) const {
-    const float4v v0 = s.velrho_a[i];
-    const float4v acc = s.ace[i];
-    const float hdt = float(0.5 * s.dt);
-    const uint32_t cell = float_as_uint(s.poscell[i].w);
-    if (s.kind[i] == kFluid) {
-      const double3v x0 = s.pos_a[i];
-      const double3v x{x0.x + double(v0.x) * (0.5 * s.dt), x0.y + double(v0.y) * (0.5 * s.dt),
-                       x0.z + double(v0.z) * (0.5 * s.dt)};
-      const float4v v{v0.x + acc.x * hdt, v0.y + acc.y * hdt, v0.z + acc.z * hdt, v0.w + acc.w * hdt};
-      s.pos_b[i] = x;
-      s.velrho_b[i] = v;
-      s.poscell[i] = grid.relocate_in_cell(x, cell);
-      if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
-    } else {
-      boundary_half_step(s, i, v0.w + acc.w * hdt);
     }
   }
 };

@@ -132,10 +132,7 @@ class SolverImpl final : public Solver {
     StageArgs sa{pos_a_.data(), velrho_a_.data(), pos_b_.data(), velrho_b_.data(),
                  poscell_.data(), ace_.data(), kind_.data(), flag_.data(), dt,
                  float(cfg_.rho0)};
-    if (cfg_.integrator == IntegratorType::predictor_corrector)
-      B::for_each(n_, PredictorPC{sa, grid_});
-    else
-      B::for_each(n_, PredictorSymplectic{sa, grid_});
+    B::for_each(n_, Predictor{sa, grid_, cfg_.integrator == IntegratorType::predictor_corrector});
     forces(velrho_b_);
     const double dt_2star = cfg_.integrator == IntegratorType::predictor_corrector ? time_step() : 0;
     if (cfg_.integrator == IntegratorType::predictor_corrector)
