@@ -14,7 +14,7 @@ using namespace hydrosph;
 
 namespace {
 
-void check(int dim, bool periodic_x) {
+void check(int dim, bool periodic_x, int reach) {
   CaseConfig c;
   c.dimension = dim;
   c.h = 0.013;
@@ -23,8 +23,8 @@ void check(int dim, bool periodic_x) {
   c.domain_max[1] = dim == 3 ? 0.11 : 0;
   c.domain_max[2] = 0.13;
   c.periodic[0] = periodic_x;
-  const CellGrid g = make_cell_grid(c);
-  EXPECT_GE(g.cs[0], 2 * c.h);
+  const CellGrid g = make_cell_grid(c, reach);
+  EXPECT_GE(g.cs[0] * reach, 2 * c.h * (1 - 1e-6));
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
   const int n = 600;
@@ -80,10 +80,11 @@ void check(int dim, bool periodic_x) {
 
 }  // namespace
 
-TEST(CellGrid, Neighbours2D) { check(2, false); }
-TEST(CellGrid, Neighbours3D) { check(3, false); }
-TEST(CellGrid, NeighboursPeriodic2D) { check(2, true); }
-TEST(CellGrid, NeighboursPeriodic3D) { check(3, true); }
+// cells of 2h (reach 1) and of h (reach 2)
+TEST(CellGrid, Neighbours2D) { for (int r : {1, 2}) check(2, false, r); }
+TEST(CellGrid, Neighbours3D) { for (int r : {1, 2}) check(3, false, r); }
+TEST(CellGrid, NeighboursPeriodic2D) { for (int r : {1, 2}) check(2, true, r); }
+TEST(CellGrid, NeighboursPeriodic3D) { for (int r : {1, 2}) check(3, true, r); }
 
 TEST(CellGrid, PeriodicCellsDivideThePeriod) {
   CaseConfig c;
@@ -92,7 +93,7 @@ TEST(CellGrid, PeriodicCellsDivideThePeriod) {
   c.domain_max[0] = 0.2;
   c.domain_max[2] = 0.1;
   c.periodic[0] = 1;
-  const CellGrid g = make_cell_grid(c);
+  const CellGrid g = make_cell_grid(c, 1);
   EXPECT_NEAR(g.cs[0] * g.n[0], 0.2, 1e-6);
   double3v x{0.2 + 0.01, 0, 0.05};
   bool out;

@@ -1,4 +1,5 @@
-// Uniform cell grid for the neighbour search (cell size >= kernel support 2h).
+// Uniform cell grid for the neighbour search: cells of at least 2h/reach, so that the
+// (2 reach + 1)^d cells around a particle hold its whole support.
 //
 // Particles are kept sorted by cell; each stores its position relative to the corner of
 // its cell in float (poscell.xyz) and the cell index (poscell.w, bit-cast). Pair
@@ -18,6 +19,7 @@ struct CellGrid {
   double length[3] = {0, 0, 0};  // domain_max - domain_min
   int periodic[3] = {0, 0, 0};
   int active[3] = {1, 1, 1};     // 0 for the y axis of a 2D case
+  int reach = 1;                 // cells per kernel support: cells of 2h/reach, stencil +-reach
   uint32_t ncells = 1;
 
   HYDROSPH_HD uint32_t index(int cx, int cy, int cz) const {
@@ -58,6 +60,16 @@ struct CellGrid {
       rel[a] = float(v - origin[a] - double(ci) * double(cs[a]));
     }
     return float4v{rel[0], rel[1], rel[2], uint_as_float(index(c[0], c[1], c[2]))};
+  }
+
+  // Absolute position of a cell-relative record (inverse of locate, in double): for forces
+  // that depend on where a particle is, not on a pair separation (Lennard-Jones planes).
+  HYDROSPH_HD double3v absolute(const float4v& p) const {
+    int c[3];
+    coords(float_as_uint(p.w), c[0], c[1], c[2]);
+    return double3v{origin[0] + double(c[0]) * double(cs[0]) + double(p.x),
+                    origin[1] + double(c[1]) * double(cs[1]) + double(p.y),
+                    origin[2] + double(c[2]) * double(cs[2]) + double(p.z)};
   }
 
   // Same cell, new position: the predictor keeps particles in the cell they were sorted

@@ -1,9 +1,9 @@
-// Visits every particle j in the 3^d cells around a point, with the separation
+// Visits every particle j in the (2 reach + 1)^d cells around a point, with the separation
 // r = x_point - x_j formed from cell-relative coordinates (see cell_grid.h).
 //
 // cell_start is the exclusive prefix of cell occupancy (ncells + 1 entries): the
 // particles of cells a..b are the contiguous range [cell_start[a], cell_start[b + 1]).
-// Along a non-periodic x axis the three cells of one (y, z) row are visited as one range
+// Along a non-periodic x axis the 2 reach + 1 cells of one (y, z) row are visited as one range
 // (as DualSPHysics does), j's own x cell read from its record. Periodic axes wrap the cell
 // index; the geometric offset stays the unwrapped one, so a pair across a periodic face
 // gets its true short separation.
@@ -19,24 +19,25 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
                                     Visit&& visit) {
   int cx, cy, cz;
   g.coords(float_as_uint(p.w), cx, cy, cz);
-  const int ylo = g.active[1] ? -1 : 0, yhi = g.active[1] ? 1 : 0;
-  for (int dz = -1; dz <= 1; ++dz) {
+  const int R = g.reach;
+  const int ylo = g.active[1] ? -R : 0, yhi = g.active[1] ? R : 0;
+  for (int dz = -R; dz <= R; ++dz) {
     int z = cz + dz;
     if (z < 0 || z >= g.n[2]) {
-      if (!g.periodic[2] || g.n[2] < 3) continue;
+      if (!g.periodic[2] || g.n[2] < 2 * R + 1) continue;
       z = (z + g.n[2]) % g.n[2];
     }
     for (int dy = ylo; dy <= yhi; ++dy) {
       int y = cy + dy;
       if (y < 0 || y >= g.n[1]) {
-        if (!g.periodic[1] || g.n[1] < 3) continue;
+        if (!g.periodic[1] || g.n[1] < 2 * R + 1) continue;
         y = (y + g.n[1]) % g.n[1];
       }
       const float oy = float(dy) * g.cs[1], oz = float(dz) * g.cs[2];
       const uint32_t row = g.index(0, y, z);
       if (!g.periodic[0]) {
-        const int x0 = cx > 0 ? cx - 1 : 0;
-        const int x1 = cx + 1 < g.n[0] ? cx + 1 : g.n[0] - 1;
+        const int x0 = cx - R > 0 ? cx - R : 0;
+        const int x1 = cx + R < g.n[0] ? cx + R : g.n[0] - 1;
         const uint32_t e = cell_start[row + uint32_t(x1) + 1];
         for (uint32_t j = cell_start[row + uint32_t(x0)]; j < e; ++j) {
           const float4v q = load_ro(poscell + j);
@@ -44,8 +45,8 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
           visit(j, p.x - q.x - float(dx) * g.cs[0], p.y - q.y - oy, p.z - q.z - oz);
         }
       } else {
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (g.n[0] < 3 && dx != 0) continue;
+        for (int dx = -R; dx <= R; ++dx) {
+          if (g.n[0] < 2 * R + 1 && dx != 0) continue;
           const uint32_t c = row + uint32_t((cx + dx + g.n[0]) % g.n[0]);
           const float ox = float(dx) * g.cs[0];
           const uint32_t e = cell_start[c + 1];

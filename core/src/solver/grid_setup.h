@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdlib>
 
 #include "hydrosph/case.h"
 #include "neighbours/cell_grid.h"
@@ -15,9 +16,20 @@ constexpr size_t kDeviceBytesPerParticle = 3 * 24 + 5 * 16 + 8 + 8 + 2 + 12 + 16
 
 // Cells of at least the kernel support 2h. Along a periodic axis the cell size divides the
 // period exactly, so that wrapped cells line up.
-inline CellGrid make_cell_grid(const CaseConfig& c) {
+// reach = 2 (cells of h, a 5^d stencil) tests (5/6)^d of the candidates of reach = 1 (cells
+// of 2h, 3^d): 58 % in 3D. HYDROSPH_CELLS_PER_SUPPORT=1|2 overrides (benchmarks).
+inline int cells_per_support(const CaseConfig& c) {
+  if (const char* e = std::getenv("HYDROSPH_CELLS_PER_SUPPORT")) {
+    const int r = std::atoi(e);
+    if (r == 1 || r == 2) return r;
+  }
+  return c.dimension == 3 ? 2 : 1;
+}
+
+inline CellGrid make_cell_grid(const CaseConfig& c, int reach) {
   CellGrid g;
-  const double support = 2.0 * c.h;
+  g.reach = reach;
+  const double support = 2.0 * c.h / g.reach;  // the cell size's lower bound
   uint64_t total = 1;
   for (int a = 0; a < 3; ++a) {
     g.origin[a] = c.domain_min[a];
@@ -50,10 +62,12 @@ inline CellGrid make_cell_grid(const CaseConfig& c) {
   }
   if (total >= 0xffffffffull)
     throw InputError("/config: domain_min/domain_max give " + std::to_string(total) +
-                     " cells of size 2h; at most 4294967294 are supported (shrink the domain)");
+                     " cells; at most 4294967294 are supported (shrink the domain)");
   g.ncells = uint32_t(total);
   return g;
 }
+
+inline CellGrid make_cell_grid(const CaseConfig& c) { return make_cell_grid(c, cells_per_support(c)); }
 
 inline size_t estimate_bytes(size_t n, uint32_t ncells, size_t probe_points) {
   return n * kDeviceBytesPerParticle + (size_t(ncells) + 1) * 4 + probe_points * 48 +
