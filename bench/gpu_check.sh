@@ -26,7 +26,7 @@ tail -5 "$out/build.txt"
 echo "== ctest (CPU and CUDA backends)"
 (cd build/cuda && ctest --output-on-failure -j4 2>&1) | tee "$out/ctest.txt" | tail -6
 echo "== physics tests with the CUDA backend (auto picks the GPU)"
-HYDROSPH_SOLVER=$PWD/build/cuda/hydrosph-solve PYTHONDONTWRITEBYTECODE=1 \
+HYDROSPH_SHARED_DATA=${HYDROSPH_SHARED_DATA:-$PWD/.devbuild/data} HYDROSPH_SOLVER=$PWD/build/cuda/hydrosph-solve PYTHONDONTWRITEBYTECODE=1 \
   python3 -m pytest -q -p no:cacheprovider core/tests 2>&1 | tee "$out/pytest.txt" | tail -8
 echo "== benchmark"
 python3 bench/run.py --solver build/cuda/hydrosph-solve --backend cuda --cases "$cases" \
@@ -46,4 +46,9 @@ if [ "${3:-}" = "profile" ]; then
     build/cuda/hydrosph-solve /tmp/hydrosph-bench/spheric2_1M.h5 -o /tmp/hydrosph-prof/results.h5 \
     --backend cuda --max-steps 15 --quiet >"$out/ncu.txt" 2>&1
   grep -E "Duration|Throughput|Registers|Achieved Occupancy|Theoretical Occupancy|L1/TEX Hit|L2 Hit|Mem Busy|Max Bandwidth|Issue Slots|Stall|Block Size|Warp Cycles" "$out/ncu.txt" | head -40
+fi
+if [ "${3:-}" = "reach" ]; then
+  echo "== cells of 2h (reach 1, the 3^3 stencil) beside the default cells of h, 1 M particles"
+  HYDROSPH_CELLS_PER_SUPPORT=1 python3 bench/run.py --solver build/cuda/hydrosph-solve --backend cuda \
+    --cases spheric2_1M --steps "$steps" --work /tmp/hydrosph-bench --json "$out/bench-reach1.json" 2>&1 | tail -1
 fi
