@@ -1,0 +1,32 @@
+"""The report's frictionless dynamic boundaries (section 3.5): with the viscous term of
+fluid-boundary pairs dropped, a channel driven by a body force along its walls feels no
+wall drag and accelerates as a rigid plug, u = g t everywhere."""
+
+import h5py
+import numpy as np
+
+from casegen import run_solver
+from cases import poiseuille_2d
+
+
+def test_no_viscous_walls_give_plug_flow(solver, tmp_path):
+    d, nu = 0.1, 0.01
+    case = tmp_path / "case.h5"
+    t_end = 0.25
+    cfg, gx = poiseuille_2d(
+        case, d=d, nu=nu, u_max=0.01, t_end=t_end, boundary_friction="no_viscous", wall_velocity="zero"
+    )
+    r = run_solver(case, "-o", str(tmp_path / "results.h5"))
+    assert r.returncode == 0, r.stderr
+    with h5py.File(tmp_path / "results.h5") as f:
+        last = f["frames"][sorted(f["frames"])[-1]]
+        t = last.attrs["time"]
+        kind = last["kind"][:]
+        u = last["velocity"][:][kind == 0, 0]
+    expected = gx * t
+    # Uniform acceleration within 1 %: the wall particles' pressure force on the fluid
+    # is along the pair directions and cancels along x over the regular wall lattice;
+    # with wall friction (the full model) the first rows would lag by more than 10 %
+    # at this time (the viscous layer grows as sqrt(nu t) = 0.05 m).
+    assert abs(u.mean() / expected - 1) < 0.01, u.mean() / expected
+    assert (u.max() - u.min()) / expected < 0.01
