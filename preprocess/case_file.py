@@ -21,13 +21,13 @@ SCHEMA = "hydrosph-case"
 SCHEMA_VERSION = 1
 
 KERNELS = ("wendland_c2", "cubic_spline")
-VISCOSITIES = ("artificial", "laminar")
+VISCOSITIES = ("artificial", "laminar", "laminar_sps")
 DIFFUSIONS = ("none", "molteni_colagrossi2009", "fourtakas2019")
 BOUNDARIES = ("dbc",)
 FRICTIONS = ("full", "no_tangential", "no_viscous")
 WALL_VELOCITIES = ("zero", "adami2012")
 INTEGRATORS = ("predictor_corrector", "symplectic")
-RESERVED_GROUPS = ("planes", "bodies", "inlets", "outlets", "motions")
+RESERVED_GROUPS = ("bodies", "inlets", "outlets", "motions")
 
 # name -> (type, required, units). type: "int", "float", "str", "float3", "int3", "float2".
 # "required" is True, False (optional) or the name of the condition documented in
@@ -44,6 +44,8 @@ CONFIG_SCHEMA: dict[str, tuple[str, object, str]] = {
     "viscosity": ("str", True, ""),
     "alpha": ("float", "if artificial", ""),
     "nu": ("float", "if laminar", "m^2/s"),
+    "sps_smagorinsky": ("float", False, ""),
+    "sps_blin": ("float", False, ""),
     "density_diffusion": ("str", True, ""),
     "delta": ("float", "if diffusion", ""),
     "boundary": ("str", True, ""),
@@ -64,6 +66,10 @@ CONFIG_SCHEMA: dict[str, tuple[str, object, str]] = {
     "rho_bounds": ("float2", False, "kg/m^3"),
     "max_speed": ("float", False, "m/s"),
     "derivation": ("str", False, ""),
+    "lj_strength": ("float", "if LJ walls", "m^2/s^2"),
+    "lj_r0": ("float", False, "m"),
+    "lj_p1": ("float", False, ""),
+    "lj_p2": ("float", False, ""),
 }
 
 PARTICLE_UNITS = {
@@ -164,17 +170,18 @@ def validate_config(config: dict) -> dict:
         choice("boundary_friction", FRICTIONS)
     if "wall_velocity" in out:
         choice("wall_velocity", WALL_VELOCITIES)
-        if out["wall_velocity"] == "adami2012" and out["viscosity"] != "laminar":
+        if out["wall_velocity"] == "adami2012" and out["viscosity"] == "artificial":
             raise _err(
                 "/config attribute 'wall_velocity'",
-                "'adami2012' acts on the laminar viscous term: it needs viscosity = 'laminar'",
+                "'adami2012' acts on the laminar viscous term: it needs viscosity = 'laminar'"
+                " or 'laminar_sps'",
             )
     if out["dimension"] not in (2, 3):
         raise _err("/config attribute 'dimension'", f"must be 2 or 3, got {out['dimension']}")
     if out["viscosity"] == "artificial":
         need("alpha", "viscosity = 'artificial'")
-    if out["viscosity"] == "laminar":
-        need("nu", "viscosity = 'laminar'")
+    if out["viscosity"] in ("laminar", "laminar_sps"):
+        need("nu", f"viscosity = {out['viscosity']!r}")
     if out["density_diffusion"] != "none":
         need("delta", "density_diffusion is not 'none'")
     for name in (
@@ -190,9 +197,23 @@ def validate_config(config: dict) -> dict:
         "dt_force_factor",
         "dt_viscous_factor",
         "max_speed",
+        "lj_strength",
+        "lj_p1",
+        "lj_p2",
     ):
         positive(name)
-    for name in ("alpha", "delta", "output_interval", "checkpoint_interval", "dt_fixed"):
+    if out.get("lj_p1", 12.0) <= out.get("lj_p2", 4.0):
+        raise _err("/config attributes 'lj_p1'/'lj_p2'", "expected lj_p1 > lj_p2")
+    for name in (
+        "alpha",
+        "delta",
+        "output_interval",
+        "checkpoint_interval",
+        "dt_fixed",
+        "lj_r0",
+        "sps_smagorinsky",
+        "sps_blin",
+    ):
         positive(name, strict=False)
     lo, hi = out["domain_min"], out["domain_max"]
     if np.any(hi <= lo) if out["dimension"] == 3 else np.any(hi[[0, 2]] <= lo[[0, 2]]):
@@ -246,6 +267,19 @@ class Case:
     probes: Probes
     title: str = ""
     created_by: str = ""
+    planes: dict = field(default_factory=dict)  # /planes: name, point, normal (read only)
+
+
+def _check_planes(planes: dict, cfg: dict) -> None:
+    """/planes (formats.md): lj_strength set, unit normals (the solver checks the rest)."""
+    if "lj_strength" not in cfg:
+        raise _err("/config attribute 'lj_strength'", "required when the case has /planes")
+    n = np.asarray(planes["normal"], dtype=float)
+    p = np.asarray(planes["point"], dtype=float)
+    if n.shape != (len(planes["name"]), 3) or p.shape != n.shape:
+        raise _err("/planes", "expected point and normal of shape P x 3 for P names")
+    if not np.all(np.isfinite(n)) or np.any(np.abs(np.linalg.norm(n, axis=1) - 1) > 1e-6):
+        raise _err("/planes/normal", "expected finite unit vectors (|n| = 1 within 1e-6)")
 
 
 def _check_names(names, where):
@@ -305,9 +339,11 @@ def validate_case(particles: dict, config: dict, probes: Probes | None = None) -
         if np.any(particles[name] <= 0):
             raise _err(f"/particles/{name}", "values must be > 0")
     kind = particles["kind"]
-    if np.any((kind != 0) & (kind != 1)):
+    if np.any((kind != 0) & (kind != 1) & ((kind != 2) | ("lj_strength" not in cfg))):
         raise _err(
-            "/particles/kind", "values must be 0 (fluid) or 1 (fixed boundary) in schema version 1"
+            "/particles/kind",
+            "values must be 0 (fluid) or 1 (fixed boundary), or 2 (lj boundary) with /config "
+            "attribute 'lj_strength' set, in schema version 1",
         )
     if np.any(particles["group"] < 0):
         raise _err("/particles/group", "group ids must be >= 0")
@@ -462,6 +498,16 @@ def read_case_file(path) -> Case:
                     f"/particles/{k}", f"expected dtype {np.dtype(_DTYPES[k])}, got {arr.dtype}"
                 )
         config = dict(f["config"].attrs)
+        planes = {}
+        if "planes" in f:
+            for req in ("name", "point", "normal"):
+                if req not in f["planes"]:
+                    raise _err(f"/planes/{req}", "required dataset is missing")
+            planes = {
+                "name": _strings(f["planes/name"]),
+                "point": f["planes/point"][()],
+                "normal": f["planes/normal"][()],
+            }
         probes = Probes()
         if "probes" in f:
             p = f["probes"]
@@ -479,4 +525,6 @@ def read_case_file(path) -> Case:
         title = _to_str(f.attrs.get("title", ""))
         created_by = _to_str(f.attrs.get("created_by", ""))
     cfg = validate_case(particles, config, probes)
-    return Case(particles, cfg, probes, title, created_by)
+    if planes:
+        _check_planes(planes, cfg)
+    return Case(particles, cfg, probes, title, created_by, planes)

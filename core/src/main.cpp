@@ -55,9 +55,8 @@ int main(int argc, char** argv) {
         return 0;
       } else if (a == "--features") {
         // Optional features this build provides (workflows check a study's needs against
-        // it). v1 has none of: lj_planes lj_boundary_particles inlets outlets
-        // sps_turbulence moving_bodies mpi.
-        std::printf("%s\n", cuda_available() ? "cuda" : "");
+        // it). Not yet: inlets outlets moving_bodies mpi.
+        std::printf("lj_planes lj_boundary_particles sps_turbulence%s\n", cuda_available() ? " cuda" : "");
         return 0;
       } else if (a == "--version") {
         std::printf("hydrosph-solve %s\n", code_version().c_str());

@@ -80,22 +80,41 @@ def default_config(dim, dp, **kw):
     return cfg
 
 
-def write_case(path, fluid, boundary, config, rho_fluid=None, vel=None, probes=None, group=None):
-    """Writes case.h5. rho_fluid: per-fluid-particle densities (default rho0)."""
+def write_case(
+    path,
+    fluid,
+    boundary,
+    config,
+    rho_fluid=None,
+    vel=None,
+    probes=None,
+    group=None,
+    lj=None,
+    planes=None,
+):
+    """Writes case.h5. rho_fluid: per-fluid-particle densities (default rho0).
+    lj: positions of Lennard-Jones boundary particles (kind 2), after the boundary rows.
+    planes: {"name": [...], "point": P x 3, "normal": P x 3} for /planes."""
     dim = config["dimension"]
     rho0 = config["rho0"]
     dp = config["dp"]
-    nf, nb = len(fluid), len(boundary)
-    pos = np.concatenate([fluid, boundary]).astype(np.float64)
-    rho = np.full(nf + nb, rho0)
+    lj = np.zeros((0, 3)) if lj is None else np.asarray(lj, np.float64)
+    nf, nb, nl = len(fluid), len(boundary), len(lj)
+    n = nf + nb + nl
+    pos = np.concatenate([np.reshape(fluid, (-1, 3)), np.reshape(boundary, (-1, 3)), lj]).astype(
+        np.float64
+    )
+    rho = np.full(n, rho0)
     if rho_fluid is not None:
         rho[:nf] = rho_fluid
-    mass = np.full(nf + nb, rho0 * dp**dim)
-    v = np.zeros((nf + nb, 3))
+    mass = np.full(n, rho0 * dp**dim)
+    v = np.zeros((n, 3))
     if vel is not None:
         v[:nf] = vel
-    kind = np.concatenate([np.zeros(nf, np.uint8), np.ones(nb, np.uint8)])
-    grp = np.zeros(nf + nb, np.int32) if group is None else group
+    kind = np.concatenate(
+        [np.zeros(nf, np.uint8), np.ones(nb, np.uint8), np.full(nl, 2, np.uint8)]
+    )
+    grp = np.zeros(n, np.int32) if group is None else group
     with h5py.File(path, "w") as f:
         f.attrs["schema"] = "hydrosph-case"
         f.attrs["schema_version"] = 1
@@ -110,6 +129,11 @@ def write_case(path, fluid, boundary, config, rho_fluid=None, vel=None, probes=N
         c = f.create_group("config")
         for k, val in config.items():
             c.attrs[k] = val
+        if planes is not None:
+            g = f.create_group("planes")
+            g["name"] = np.array(planes["name"], dtype=h5py.string_dtype())
+            g["point"] = np.asarray(planes["point"], np.float64)
+            g["normal"] = np.asarray(planes["normal"], np.float64)
         for kind_name, items in (probes or {}).items():
             g = f.create_group(f"probes/{kind_name}")
             for k, val in items.items():

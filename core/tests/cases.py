@@ -91,7 +91,7 @@ def poiseuille_2d(path, d=0.1, dp=None, nu=0.01, u_max=0.01, t_end=2.0, hfac=1.5
         dp,
         c0=kw.pop("c0", 10 * u_max * 5),
         gravity=[gx, 0.0, 0.0],
-        viscosity="laminar",
+        viscosity=kw.pop("viscosity", "laminar"),
         nu=nu,
         density_diffusion="none",
         h=hfac * dp,

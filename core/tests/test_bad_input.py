@@ -15,6 +15,16 @@ def _case(tmp_path):
     return case
 
 
+def _planes(f, normal, point=(0.0, 0.0, 0.0), strength=True):
+    """A /planes group of one plane (the dam break's fluid lies at x > 0) and lj_strength."""
+    g = f.create_group("planes")
+    g["name"] = np.array(["wall"], dtype=h5py.string_dtype())
+    g["point"] = np.array([point], float)
+    g["normal"] = np.array([normal], float)
+    if strength:
+        f["config"].attrs["lj_strength"] = 5 * 9.81 * 0.3
+
+
 def _expect_refusal(tmp_path, case, *needles):
     r = run_solver(case, "-o", str(tmp_path / "out" / "results.h5"))
     assert r.returncode == 2, (r.returncode, r.stderr)
@@ -55,6 +65,48 @@ def _edit(case, fn):
             ["'wall_velocity'", "laminar"],
         ),
         (lambda f: f.create_group("inlets"), ["/inlets", "not supported"]),
+        (lambda f: _planes(f, (1, 0, 0), strength=False), ["'lj_strength'", "/planes"]),
+        (
+            lambda f: f["particles/kind"].__setitem__(0, 2),
+            ["'lj_strength'", "kind-2"],
+        ),
+        (lambda f: _planes(f, (0, 0, 0)), ["/planes/normal", "row 0", "unit vector", "|n| = 0"]),
+        (lambda f: _planes(f, (2, 0, 0)), ["/planes/normal", "row 0", "unit vector", "|n| = 2"]),
+        (lambda f: _planes(f, (np.nan, 0, 1)), ["/planes/normal", "not finite"]),
+        (lambda f: _planes(f, (-1, 0, 0)), ["/planes/normal", "behind it", "into the fluid"]),
+        (lambda f: _planes(f, (0, 1, 0)), ["/planes/normal", "2D", "y component"]),
+        (
+            lambda f: (_planes(f, (1, 0, 0)), f["planes"].__delitem__("point")),
+            ["/planes/point", "missing"],
+        ),
+        (
+            lambda f: (_planes(f, (1, 0, 0)), f["config"].attrs.__setitem__("lj_p1", 3.0)),
+            ["'lj_p1'", "lj_p1 > lj_p2"],
+        ),
+        (
+            lambda f: (_planes(f, (1, 0, 0)), f["config"].attrs.__setitem__("lj_strength", -1.0)),
+            ["'lj_strength'", "positive"],
+        ),
+        (
+            lambda f: (
+                f["particles/kind"].__setitem__(0, 2),
+                f["config"].attrs.__setitem__("lj_strength", 1.0),
+                f["config"].attrs.__setitem__("lj_r0", 1.0),
+            ),
+            ["'lj_r0'", "2h"],
+        ),
+        (
+            lambda f: f["config"].attrs.__setitem__("viscosity", "laminar_sps"),
+            ["/config attribute 'nu'", "missing"],
+        ),
+        (
+            lambda f: (
+                f["config"].attrs.__setitem__("viscosity", "laminar_sps"),
+                f["config"].attrs.__setitem__("nu", 1e-6),
+                f["config"].attrs.__setitem__("sps_smagorinsky", -0.1),
+            ),
+            ["'sps_smagorinsky'", ">= 0"],
+        ),
     ],
     ids=[
         "missing-field",
@@ -70,6 +122,19 @@ def _edit(case, fn):
         "bad-kind",
         "impossible-combination",
         "unsupported-group",
+        "planes-without-lj-strength",
+        "lj-particles-without-lj-strength",
+        "zero-plane-normal",
+        "non-unit-plane-normal",
+        "nan-plane-normal",
+        "plane-normal-away-from-fluid",
+        "plane-normal-off-the-2d-plane",
+        "missing-plane-point",
+        "lj-exponents",
+        "negative-lj-strength",
+        "lj-r0-beyond-support",
+        "sps-without-nu",
+        "negative-smagorinsky",
     ],
 )
 def test_bad_case_is_refused(solver, tmp_path, edit, needles):

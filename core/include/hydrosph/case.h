@@ -10,13 +10,15 @@
 namespace hydrosph {
 
 enum class KernelType { wendland_c2, cubic_spline };
-enum class ViscosityType { artificial, laminar };
+enum class ViscosityType { artificial, laminar, laminar_sps };
 enum class DiffusionType { none, molteni_colagrossi2009, fourtakas2019 };
 enum class BoundaryFriction { full, no_tangential, no_viscous };
 enum class IntegratorType { predictor_corrector, symplectic };
 enum class WallVelocity { zero, adami2012 };
 
-enum ParticleKind : uint8_t { kFluid = 0, kBoundary = 1 };
+// kLjBoundary: a fixed particle that only repels fluid with the Lennard-Jones force of
+// Monaghan 1994 (no density, not an SPH neighbour); see physics/lennard_jones_monaghan1994.h.
+enum ParticleKind : uint8_t { kFluid = 0, kBoundary = 1, kLjBoundary = 2 };
 
 struct CaseConfig {
   int dimension = 3;
@@ -26,6 +28,9 @@ struct CaseConfig {
   double gravity[3] = {0, 0, -9.81};
   ViscosityType viscosity = ViscosityType::artificial;
   double alpha = 0, nu = 0;
+  // Sub-particle-scale turbulence (viscosity = laminar_sps): Smagorinsky constant C_s and
+  // the isotropic-part constant C_I of Dalrymple & Rogers 2006.
+  double sps_smagorinsky = 0.12, sps_blin = 0.0066;
   DiffusionType diffusion = DiffusionType::none;
   double delta = 0;
   BoundaryFriction friction = BoundaryFriction::full;
@@ -37,6 +42,9 @@ struct CaseConfig {
   int periodic[3] = {0, 0, 0};
   double rho_bounds[2] = {0, 0};
   double max_speed = 0;
+  // Lennard-Jones repulsive walls (planes and kind-2 particles), Monaghan 1994 eq. 4.7:
+  // strength D (m^2/s^2, 0 = not given), cut-off r0 (m, 0 = dp), exponents p1 > p2.
+  double lj_strength = 0, lj_r0 = 0, lj_p1 = 12, lj_p2 = 4;
   std::string title, created_by, derivation;
 };
 
@@ -64,10 +72,20 @@ struct CaseProbes {
   size_t forces() const { return force_names.size(); }
 };
 
+// Infinite frictionless Lennard-Jones planes (/planes): a point on each and its unit
+// normal pointing into the fluid.
+struct CasePlanes {
+  std::vector<std::string> names;
+  std::vector<double> point;   // 3P
+  std::vector<double> normal;  // 3P
+  size_t size() const { return names.size(); }
+};
+
 struct Case {
   CaseConfig config;
   CaseParticles particles;
   CaseProbes probes;
+  CasePlanes planes;
   std::string path;    // as given on the command line
   std::string sha256;  // of the file; "" for cases built in memory
 };

@@ -44,7 +44,8 @@ const std::set<std::string> kConfigAttrs = {
     "nu", "density_diffusion", "delta", "boundary", "boundary_friction", "integrator", "cfl",
     "dt_force_factor", "dt_viscous_factor", "dt_fixed", "t_end", "output_interval",
     "probe_interval", "checkpoint_interval", "domain_min", "domain_max", "periodic",
-    "rho_bounds", "max_speed", "derivation", "wall_velocity"};
+    "rho_bounds", "max_speed", "derivation", "wall_velocity", "sps_smagorinsky", "sps_blin",
+    "lj_strength", "lj_r0", "lj_p1", "lj_p2"};
 
 void read_config(const Reader& r, CaseConfig& c) {
   for (const auto& a : h5::attr_names(r.cfg))
@@ -60,9 +61,13 @@ void read_config(const Reader& r, CaseConfig& c) {
   c.gamma = r.num("gamma", 7.0);
   r.vec3("gravity", c.gravity);
   c.viscosity = r.choice<ViscosityType>(
-      "viscosity", {{"artificial", ViscosityType::artificial}, {"laminar", ViscosityType::laminar}});
+      "viscosity", {{"artificial", ViscosityType::artificial},
+                    {"laminar", ViscosityType::laminar},
+                    {"laminar_sps", ViscosityType::laminar_sps}});
   if (c.viscosity == ViscosityType::artificial) c.alpha = r.num("alpha");
-  if (c.viscosity == ViscosityType::laminar) c.nu = r.num("nu");
+  if (c.viscosity != ViscosityType::artificial) c.nu = r.num("nu");
+  c.sps_smagorinsky = r.num("sps_smagorinsky", 0.12);
+  c.sps_blin = r.num("sps_blin", 0.0066);
   c.diffusion = r.choice<DiffusionType>(
       "density_diffusion", {{"none", DiffusionType::none},
                             {"molteni_colagrossi2009", DiffusionType::molteni_colagrossi2009},
@@ -108,6 +113,11 @@ void read_config(const Reader& r, CaseConfig& c) {
     c.rho_bounds[1] = 2.0 * c.rho0;
   }
   c.max_speed = r.num("max_speed", c.c0);
+  // lj_strength stays 0 when absent: validate_case requires it where LJ walls exist.
+  c.lj_strength = r.num("lj_strength", 0.0);
+  c.lj_r0 = r.num("lj_r0", c.dp);
+  c.lj_p1 = r.num("lj_p1", 12.0);
+  c.lj_p2 = r.num("lj_p2", 4.0);
   if (r.has("derivation")) c.derivation = r.str("derivation");
 }
 
@@ -141,7 +151,7 @@ void read_particles(const std::string& file, hid_t f, CaseParticles& p) {
   p.group.resize(n);
   for (size_t i = 0; i < n; ++i) {
     if (kind[i] < 0 || kind[i] > 255)
-      throw InputError(w + "/kind: row " + std::to_string(i) + ": expected 0 or 1");
+      throw InputError(w + "/kind: row " + std::to_string(i) + ": expected 0, 1 or 2");
     p.kind[i] = uint8_t(kind[i]);
     p.group[i] = int32_t(group[i]);
   }
@@ -172,6 +182,22 @@ void read_probes(const std::string& file, hid_t f, CaseProbes& q) {
   }
 }
 
+// /planes: P names, points and unit normals (the values are checked in validate_case).
+void read_planes(const std::string& file, hid_t f, CasePlanes& pl) {
+  const std::string w = file + ": /planes";
+  pl.names = h5::read_strings(f, "/planes/name", w + "/name");
+  const size_t n = pl.size();
+  for (const char* ds : {"point", "normal"}) {
+    const std::string path = std::string("/planes/") + ds;
+    const auto s = h5::dataset_shape(f, path, w + "/" + ds);
+    if (s.size() != 2 || s[0] != n || s[1] != 3)
+      throw InputError(w + "/" + ds + ": expected shape " + std::to_string(n) +
+                       " x 3 (one row per plane, as /planes/name)");
+  }
+  pl.point = h5::read_doubles(f, "/planes/point", w + "/point");
+  pl.normal = h5::read_doubles(f, "/planes/normal", w + "/normal");
+}
+
 }  // namespace
 
 Case read_case(const std::string& path) {
@@ -190,11 +216,11 @@ Case read_case(const std::string& path) {
   if (h5::has_attr(root, "title")) c.config.title = h5::read_attr_string(root, "title", path + ": title");
   if (h5::has_attr(root, "created_by"))
     c.config.created_by = h5::read_attr_string(root, "created_by", path + ": created_by");
-  for (const char* g : {"/planes", "/bodies", "/inlets", "/outlets", "/motions"})
+  for (const char* g : {"/bodies", "/inlets", "/outlets", "/motions"})
     if (h5::exists(root, g))
       throw InputError(path + ": group " + std::string(g) +
-                       ": not supported by this solver version (planes, bodies, inlets, outlets "
-                       "and motions come with later versions)");
+                       ": not supported by this solver version (bodies, inlets, outlets and "
+                       "motions come with later versions)");
   if (!h5::exists(root, "/config")) throw InputError(path + ": /config: missing group (required)");
   {
     h5::Handle cfg = h5::open_group(root, "/config");
@@ -203,6 +229,7 @@ Case read_case(const std::string& path) {
   }
   read_particles(path, root, c.particles);
   read_probes(path, root, c.probes);
+  if (h5::exists(root, "/planes")) read_planes(path, root, c.planes);
   f.reset();
   validate_case(c, path);
   c.sha256 = sha256_file(path);

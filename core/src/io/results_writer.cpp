@@ -27,6 +27,8 @@ void copy_config(hid_t file, const CaseConfig& c) {
   h5::write_attr(id, "viscosity", std::string(to_string(c.viscosity)));
   h5::write_attr(id, "alpha", c.alpha);
   h5::write_attr(id, "nu", c.nu);
+  h5::write_attr(id, "sps_smagorinsky", c.sps_smagorinsky);
+  h5::write_attr(id, "sps_blin", c.sps_blin);
   h5::write_attr(id, "density_diffusion", std::string(to_string(c.diffusion)));
   h5::write_attr(id, "delta", c.delta);
   h5::write_attr(id, "boundary", std::string("dbc"));
@@ -47,6 +49,10 @@ void copy_config(hid_t file, const CaseConfig& c) {
   h5::write_attr(id, "periodic", per, 3);
   h5::write_attr(id, "rho_bounds", c.rho_bounds, 2);
   h5::write_attr(id, "max_speed", c.max_speed);
+  h5::write_attr(id, "lj_strength", c.lj_strength);
+  h5::write_attr(id, "lj_r0", c.lj_r0 > 0 ? c.lj_r0 : c.dp);
+  h5::write_attr(id, "lj_p1", c.lj_p1);
+  h5::write_attr(id, "lj_p2", c.lj_p2);
   if (!c.derivation.empty()) h5::write_attr(id, "derivation", c.derivation);
 }
 
@@ -173,7 +179,7 @@ void ResultsWriter::write_frame(const HostState& s, double time, long long step)
   h5::write_dataset(g.id(), "velocity", H5T_NATIVE_FLOAT, s.velocity.data(), {n, 3}, "m/s", "velocity");
   h5::write_dataset(g.id(), "density", H5T_NATIVE_FLOAT, s.density.data(), {n}, "kg/m3", "density");
   h5::write_dataset(g.id(), "pressure", H5T_NATIVE_FLOAT, p.data(), {n}, "Pa", "pressure (Tait EOS)");
-  h5::write_dataset(g.id(), "kind", H5T_NATIVE_UINT8, s.kind.data(), {n}, "1", "0 fluid, 1 boundary");
+  h5::write_dataset(g.id(), "kind", H5T_NATIVE_UINT8, s.kind.data(), {n}, "1", "0 fluid, 1 boundary, 2 lj boundary");
   ++frames_;
   frame_times_.push_back(time);
   frame_sizes_.push_back(n);

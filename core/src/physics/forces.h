@@ -4,7 +4,9 @@
 // WCSPH with dynamic boundary particles (Crespo, Gomez-Gesteira & Dalrymple 2007, CMC
 // 5:173): boundary particles (kind 1) obey continuity and the EOS but do not move; a fluid
 // particle sees fluid and boundary neighbours alike; a boundary particle sums over fluid
-// neighbours only. With r = x_i - x_j, v = v_i - v_j and grad_i W_ij = F r:
+// neighbours only. Lennard-Jones walls (kind-2 particles and /planes, Monaghan 1994 eq. 4.7,
+// physics/lennard_jones_monaghan1994.h) push fluid particles within r0 and are no SPH
+// neighbours. With r = x_i - x_j, v = v_i - v_j and grad_i W_ij = F r:
 //   continuity (Monaghan 1992, eq. 2.18):  drho_i/dt = sum_j m_j v . grad_i W_ij [+ D_i]
 //   momentum   (report section 2.2):        dv_i/dt  = -sum_j m_j (P_i/rho_i^2 + P_j/rho_j^2)
 //                                                      grad_i W_ij + viscous terms + g
@@ -12,6 +14,8 @@
 
 #include "neighbours/neighbour_loop.h"
 #include "physics/density_diffusion.h"
+#include "physics/lennard_jones_monaghan1994.h"
+#include "physics/sps_dalrymple_rogers2006.h"
 #include "physics/viscosity.h"
 
 namespace hydrosph {
@@ -25,6 +29,9 @@ struct ForcesArgs {
   float4v* ace;      // out: (ax, ay, az, drho/dt)
   float2v* dtterm;   // out: (|a|, signal speed c_i + max_j h|v.r|/(r^2+eta^2))
   const float4v* ghost;  // no-slip wall velocity for the viscous term, or nullptr
+  const SymTensor* tau;   // tau_i / rho_i^2 of the SPS model (laminar_sps), else nullptr
+  const LjPlane* planes;  // Lennard-Jones planes (nplanes of them)
+  uint32_t nplanes;
   uint32_t n;
   bool boundary_forces;  // also sum the fluid force on boundary particles (force probes)
 };
@@ -36,7 +43,28 @@ struct ForcesEvaluator {
   PhysicsParams p;
   Kernel kern;
 
+  // A Lennard-Jones particle has no density and does not move: only the reaction of the
+  // fluid it repels is summed, for force probes (m_i a_i = -sum_j m_j a_j^LJ).
+  HYDROSPH_HD void lj_particle(uint32_t i) const {
+    float ax = 0.f, ay = 0.f, az = 0.f;
+    if (a.boundary_forces) {
+      const float inv_mi = 1.f / a.mass[i];
+      for_each_neighbour(grid, a.cell_start, a.poscell, a.poscell[i],
+                         [&](uint32_t j, float rx, float ry, float rz) {
+        const float r2 = rx * rx + ry * ry + rz * rz;
+        if (r2 >= p.lj.r0sq || r2 < 1e-18f || a.kind[j] != kFluid) return;
+        const float s = a.mass[j] * inv_mi * p.lj.scale(sqrtf(r2));
+        ax += s * rx;
+        ay += s * ry;
+        az += s * rz;
+      });
+    }
+    a.ace[i] = float4v{ax, ay, az, 0.f};
+    a.dtterm[i] = float2v{0.f, 0.f};
+  }
+
   HYDROSPH_HD void operator()(uint32_t i) const {
+    if (a.kind[i] == kLjBoundary) return lj_particle(i);
     const float4v pi = a.poscell[i];
     const float4v vi = a.velrho[i];
     const bool fluid_i = a.kind[i] == kFluid;
@@ -44,6 +72,8 @@ struct ForcesEvaluator {
     const float pr_i = p.eos.pressure(rhoi) / (rhoi * rhoi);
     const float ci = p.eos.sound_speed(rhoi);
     const bool want_momentum = fluid_i || a.boundary_forces;
+    SymTensor tau_i{};
+    if constexpr (Visc == ViscosityType::laminar_sps) tau_i = a.tau[i];
     float ax = 0.f, ay = 0.f, az = 0.f, ar = 0.f, visc_dt = 0.f;
 
     for_each_neighbour(grid, a.cell_start, a.poscell, pi,
@@ -52,6 +82,15 @@ struct ForcesEvaluator {
       if (r2 >= p.support2 || r2 < 1e-18f) return;  // outside the support, or i itself
       const uint8_t kj = a.kind[j];
       if (!fluid_i && kj != kFluid) return;  // boundary-boundary pairs do not interact
+      if (kj == kLjBoundary) {  // fluid i, Lennard-Jones wall j: repulsion only
+        if (r2 < p.lj.r0sq) {
+          const float s = p.lj.scale(sqrtf(r2));
+          ax += s * rx;
+          ay += s * ry;
+          az += s * rz;
+        }
+        return;
+      }
       const float4v vj = load_ro(a.velrho + j);
       const float mj = a.mass[j];
       const float r = sqrtf(r2);
@@ -88,6 +127,8 @@ struct ForcesEvaluator {
         } else {
           laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, vx, vy, vz, px, py, pz);
         }
+        if constexpr (Visc == ViscosityType::laminar_sps)
+          sps_acceleration_dalrymple_rogers2006(tau_i, a.tau[j], mj, f, rx, ry, rz, px, py, pz);
       }
       if (mixed && p.friction == BoundaryFriction::no_tangential) {
         // Report section 3.5: keep only the component along the pair direction.
@@ -103,6 +144,8 @@ struct ForcesEvaluator {
       visc_dt = fmax_hd(visc_dt, p.h * fabsf(vr) / (r2 + p.eta2));
     });
 
+    if (fluid_i && a.nplanes)
+      lj_planes_acceleration(p.lj, a.planes, a.nplanes, grid.absolute(pi), ax, ay, az);
     if (fluid_i) {
       ax += p.g[0];
       ay += p.g[1];

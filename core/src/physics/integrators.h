@@ -6,7 +6,9 @@
 // predictor writes the intermediate state into B, which the second force evaluation
 // reads. Fluid particles move; dynamic boundary particles (Crespo et al. 2007) keep their
 // position and zero velocity and integrate density only, clamped from below at rho0 so
-// that a boundary never pulls fluid in (DualSPHysics does the same).
+// that a boundary never pulls fluid in (DualSPHysics does the same). Lennard-Jones
+// particles (kind 2) have zero density rate, so they keep their density; they are not
+// clamped (their density is not used).
 #pragma once
 
 #include "neighbours/cell_grid.h"
@@ -35,8 +37,12 @@ HYDROSPH_HD bool finite4(const float4v& v) {
 
 // Dynamic boundary particle in a predictor: position kept, velocity zero, density
 // clamped from below at rho0 (see the file comment).
+HYDROSPH_HD float clamp_boundary_density(const StageArgs& s, uint32_t i, float rho) {
+  return s.kind[i] == kBoundary ? fmax_hd(rho, s.rho0) : rho;
+}
+
 HYDROSPH_HD void boundary_half_step(const StageArgs& s, uint32_t i, float rho_pred) {
-  const float rho = fmax_hd(rho_pred, s.rho0);
+  const float rho = clamp_boundary_density(s, i, rho_pred);
   s.pos_b[i] = s.pos_a[i];
   s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
   if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
@@ -95,7 +101,7 @@ struct CorrectorPC {
       if (outside) raise_flag(s.error_flag, kErrOutside);
       if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
     } else {
-      const float rho = fmax_hd(v0.w + acc.w * dt, s.rho0);
+      const float rho = clamp_boundary_density(s, i, v0.w + acc.w * dt);
       s.velrho_a[i].w = rho;
       if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
     }
@@ -127,7 +133,7 @@ struct CorrectorSymplectic {
       if (outside) raise_flag(s.error_flag, kErrOutside);
       if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);
     } else {
-      const float rb = fmax_hd(rho, s.rho0);
+      const float rb = clamp_boundary_density(s, i, rho);
       s.velrho_a[i].w = rb;
       if (!finite_hd(rb)) raise_flag(s.error_flag, kErrNonFinite);
     }

@@ -3,6 +3,8 @@
 
 #include "hydrosph/case.h"
 #include "hydrosph/eos.h"
+#include "physics/lennard_jones_monaghan1994.h"
+#include "physics/sps_dalrymple_rogers2006.h"
 
 namespace hydrosph {
 
@@ -15,6 +17,8 @@ struct PhysicsParams {
   float delta_hc0 = 0;  // delta h c0 of the delta-SPH term
   float rho0_over_b = 0, inv_gamma = 0;  // for the hydrostatic density of Fourtakas 2019
   BoundaryFriction friction = BoundaryFriction::full;
+  LennardJonesMonaghan1994 lj;  // planes and kind-2 particles
+  SpsParams sps;                // laminar_sps only
 
   static PhysicsParams from(const CaseConfig& c) {
     PhysicsParams p;
@@ -31,6 +35,8 @@ struct PhysicsParams {
     p.rho0_over_b = float(c.rho0 / b);
     p.inv_gamma = float(1.0 / c.gamma);
     p.friction = c.friction;
+    p.lj = LennardJonesMonaghan1994(c.lj_strength, c.lj_r0 > 0 ? c.lj_r0 : c.dp, c.lj_p1, c.lj_p2);
+    p.sps = SpsParams(c.sps_smagorinsky, c.sps_blin, c.dp);
     return p;
   }
 };

@@ -28,10 +28,12 @@ void dispatch_diffusion(const CaseConfig& c, Fn&& fn) {
 
 template <int D, class K, class Fn>
 void dispatch_viscosity(const CaseConfig& c, Fn&& fn) {
-  if (c.viscosity == ViscosityType::artificial)
-    dispatch_diffusion<D, K, ViscosityType::artificial>(c, fn);
-  else
-    dispatch_diffusion<D, K, ViscosityType::laminar>(c, fn);
+  switch (c.viscosity) {
+    case ViscosityType::artificial: return dispatch_diffusion<D, K, ViscosityType::artificial>(c, fn);
+    case ViscosityType::laminar: return dispatch_diffusion<D, K, ViscosityType::laminar>(c, fn);
+    case ViscosityType::laminar_sps:
+      return dispatch_diffusion<D, K, ViscosityType::laminar_sps>(c, fn);
+  }
 }
 
 template <int D, class Fn>

@@ -22,14 +22,21 @@ size_t estimate_device_bytes(const Case& c) {
   for (size_t k = 0; k < c.probes.gauges(); ++k)
     samples += size_t((c.probes.gauge_z_max[k] - c.probes.gauge_position[3 * k + 2]) /
                       (0.5 * c.config.dp)) + 1;
-  return estimate_bytes(c.particles.size(), g.ncells, samples);
+  size_t extra = 0;  // arrays of optional models (solver_impl.h allocate)
+  if (c.config.viscosity == ViscosityType::laminar_sps) extra += c.particles.size() * 24;  // SPS tau
+  return estimate_bytes(c.particles.size(), g.ncells, samples) + extra + c.planes.size() * 32;
 }
 
 const char* to_string(KernelType k) {
   return k == KernelType::wendland_c2 ? "wendland_c2" : "cubic_spline";
 }
 const char* to_string(ViscosityType v) {
-  return v == ViscosityType::artificial ? "artificial" : "laminar";
+  switch (v) {
+    case ViscosityType::artificial: return "artificial";
+    case ViscosityType::laminar: return "laminar";
+    case ViscosityType::laminar_sps: return "laminar_sps";
+  }
+  return "?";
 }
 const char* to_string(DiffusionType d) {
   switch (d) {
@@ -74,6 +81,75 @@ void non_negative(const std::string& w, const char* f, double v) {
   }
 }
 
+// Lennard-Jones walls (Monaghan 1994): the /config constants where planes or kind-2
+// particles exist, and the planes themselves (unit normals into the fluid, fluid on their
+// fluid side, compatible with 2D and periodic axes).
+void validate_lennard_jones(const Case& c, const std::string& w, size_t lj_particles) {
+  const CaseConfig& k = c.config;
+  const CasePlanes& pl = c.planes;
+  std::ostringstream m;
+  non_negative(w, "lj_r0", k.lj_r0);
+  positive(w, "lj_p1", k.lj_p1);
+  positive(w, "lj_p2", k.lj_p2);
+  if (!(k.lj_p1 > k.lj_p2)) {
+    m << "expected lj_p1 > lj_p2 (the force must repel inside r0), got lj_p1 = " << k.lj_p1
+      << ", lj_p2 = " << k.lj_p2;
+    fail(w, "/config attributes 'lj_p1'/'lj_p2'", m.str());
+  }
+  if (pl.size() == 0 && lj_particles == 0) return;
+  if (!(k.lj_strength > 0) || !std::isfinite(k.lj_strength))
+    fail(w, "/config attribute 'lj_strength'",
+         "required (a positive number, m^2/s^2, normally k g H) when the case has /planes or "
+         "kind-2 (lj boundary) particles");
+  const double r0 = k.lj_r0 > 0 ? k.lj_r0 : k.dp;
+  if (lj_particles && r0 > 2 * k.h) {
+    m << "lj boundary particles act within lj_r0, which must not exceed the kernel support 2h = "
+      << 2 * k.h << " m (the neighbour search reaches no further), got " << r0;
+    fail(w, "/config attribute 'lj_r0'", m.str());
+  }
+  std::set<std::string> names;
+  for (size_t q = 0; q < pl.size(); ++q) {
+    const std::string row = "row " + std::to_string(q) + " (plane '" + pl.names[q] + "')";
+    if (pl.names[q].empty()) fail(w, "/planes/name", "row " + std::to_string(q) + ": empty plane name");
+    if (!names.insert(pl.names[q]).second) fail(w, "/planes/name", "duplicate plane name '" + pl.names[q] + "'");
+    const double* n = &pl.normal[3 * q];
+    const double* x = &pl.point[3 * q];
+    for (int a = 0; a < 3; ++a) {
+      if (!std::isfinite(x[a])) fail(w, "/planes/point", row + ": not finite");
+      if (!std::isfinite(n[a])) fail(w, "/planes/normal", row + ": not finite");
+    }
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (std::abs(len - 1) > 1e-6) {
+      std::ostringstream e;
+      e << row << ": expected a unit vector (|n| = 1 within 1e-6) pointing into the fluid, got |n| = " << len;
+      fail(w, "/planes/normal", e.str());
+    }
+    if (k.dimension == 2 && (n[1] != 0 || x[1] != 0))
+      fail(w, n[1] != 0 ? "/planes/normal" : "/planes/point",
+           row + ": a 2D case lies in the x-z plane: the y component must be 0");
+    for (int a = 0; a < 3; ++a)
+      if (k.periodic[a] && n[a] != 0)
+        fail(w, "/planes/normal",
+             row + ": the normal has a component along periodic axis " + std::to_string(a) +
+                 " (an infinite plane would cut the periodic copies)");
+    // Every fluid particle starts on the fluid side (the plane is infinite: fluid behind it
+    // would be pushed through the whole domain).
+    const CaseParticles& p = c.particles;
+    for (size_t i = 0; i < p.size(); ++i) {
+      if (p.kind[i] != kFluid) continue;
+      const double* y = &p.position[3 * i];
+      const double d = n[0] * (y[0] - x[0]) + n[1] * (y[1] - x[1]) + n[2] * (y[2] - x[2]);
+      if (!(d > 0)) {
+        std::ostringstream e;
+        e << row << ": fluid particle " << i << " at (" << y[0] << ", " << y[1] << ", " << y[2]
+          << ") lies on the plane or behind it (distance " << d
+          << " m); the normal must point into the fluid";
+        fail(w, "/planes/normal", e.str());
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void validate_case(const Case& c, const std::string& w) {
@@ -97,12 +173,16 @@ void validate_case(const Case& c, const std::string& w) {
   for (int a = 0; a < 3; ++a)
     if (!std::isfinite(k.gravity[a])) fail(w, "/config attribute 'gravity'", "expected finite values");
   if (k.viscosity == ViscosityType::artificial) non_negative(w, "alpha", k.alpha);
-  if (k.viscosity == ViscosityType::laminar) positive(w, "nu", k.nu);
+  if (k.viscosity != ViscosityType::artificial) positive(w, "nu", k.nu);
+  if (k.viscosity == ViscosityType::laminar_sps) {
+    non_negative(w, "sps_smagorinsky", k.sps_smagorinsky);
+    non_negative(w, "sps_blin", k.sps_blin);
+  }
   if (k.diffusion != DiffusionType::none) non_negative(w, "delta", k.delta);
-  if (k.wall_velocity == WallVelocity::adami2012 && k.viscosity != ViscosityType::laminar)
+  if (k.wall_velocity == WallVelocity::adami2012 && k.viscosity == ViscosityType::artificial)
     fail(w, "/config attribute 'wall_velocity'",
-         "'adami2012' acts on the laminar viscous term: it needs viscosity = 'laminar' (artificial "
-         "viscosity has no wall shear to correct)");
+         "'adami2012' acts on the laminar viscous term: it needs viscosity = 'laminar' or "
+         "'laminar_sps' (artificial viscosity has no wall shear to correct)");
   if (!(k.rho_bounds[0] > 0 && k.rho_bounds[1] > k.rho_bounds[0]))
     fail(w, "/config attribute 'rho_bounds'", "expected 0 < min < max");
   if (k.dimension == 2) {
@@ -129,7 +209,7 @@ void validate_case(const Case& c, const std::string& w) {
   auto bad = [&](const char* ds, size_t i, const std::string& what) {
     fail(w, std::string("/particles/") + ds, "row " + std::to_string(i) + ": " + what);
   };
-  size_t fluid = 0;
+  size_t fluid = 0, lj_particles = 0;
   for (size_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
       const double x = p.position[3 * i + a];
@@ -150,13 +230,16 @@ void validate_case(const Case& c, const std::string& w) {
     }
     if (!(p.density[i] > 0) || !std::isfinite(p.density[i])) bad("density", i, "expected > 0");
     if (!(p.mass[i] > 0) || !std::isfinite(p.mass[i])) bad("mass", i, "expected > 0");
-    if (p.kind[i] != kFluid && p.kind[i] != kBoundary)
-      bad("kind", i, "expected 0 (fluid) or 1 (fixed boundary), got " + std::to_string(int(p.kind[i])) +
+    if (p.kind[i] != kFluid && p.kind[i] != kBoundary && p.kind[i] != kLjBoundary)
+      bad("kind", i, "expected 0 (fluid), 1 (fixed boundary) or 2 (lj boundary), got " +
+                         std::to_string(int(p.kind[i])) +
                          " (moving and floating bodies are not supported in this version)");
     if (p.group[i] < 0) bad("group", i, "expected >= 0");
     fluid += p.kind[i] == kFluid;
+    lj_particles += p.kind[i] == kLjBoundary;
   }
   if (fluid == 0) fail(w, "/particles/kind", "expected at least one fluid particle (kind 0)");
+  validate_lennard_jones(c, w, lj_particles);
   const CaseProbes& q = c.probes;
   std::set<std::string> names;
   auto unique = [&](const std::vector<std::string>& v, const char* ds) {

@@ -61,8 +61,9 @@ class SolverImpl final : public Solver {
   SolverImpl(const Case& c, const SolverOptions&)
       : cfg_(c.config),
         probes_(c.probes),
-        no_slip_(c.config.viscosity == ViscosityType::laminar &&
-                 c.config.wall_velocity == WallVelocity::adami2012) {
+        no_slip_(c.config.viscosity != ViscosityType::artificial &&
+                 c.config.wall_velocity == WallVelocity::adami2012),
+        sps_(c.config.viscosity == ViscosityType::laminar_sps) {
     grid_ = make_cell_grid(cfg_);
     phys_ = PhysicsParams::from(cfg_);
     n_ = uint32_t(c.particles.size());
@@ -80,6 +81,7 @@ class SolverImpl final : public Solver {
       throw ResourceError(m.str());
     }
     allocate();
+    if (c.planes.size() > 0) upload_planes(c.planes);
     HostState s;
     const auto& p = c.particles;
     s.position = p.position;
@@ -222,6 +224,7 @@ class SolverImpl final : public Solver {
     cell_start_.allocate(size_t(grid_.ncells) + 1, tally_);
     flag_.allocate(1, tally_);
     if (no_slip_) ghost_.allocate(n_, tally_);
+    if (sps_) tau_.allocate(n_, tally_);
     // Probe sample points: gauges are sampled every dp/2 along their vertical line.
     std::vector<double3v> gpts;
     gauge_offsets_.assign(1, 0);
@@ -244,6 +247,19 @@ class SolverImpl final : public Solver {
     point_pos_.allocate(std::max<size_t>(ppts.size(), 1), tally_);
     point_out_.allocate(std::max<size_t>(ppts.size(), 1), tally_);
     if (!ppts.empty()) point_pos_.upload(ppts.data(), ppts.size());
+  }
+
+  // Planes as (n, n . point) in double (physics/lennard_jones_monaghan1994.h).
+  void upload_planes(const CasePlanes& pl) {
+    std::vector<LjPlane> v(pl.size());
+    for (size_t k = 0; k < pl.size(); ++k) {
+      const double* n = &pl.normal[3 * k];
+      const double* x = &pl.point[3 * k];
+      v[k] = LjPlane{n[0], n[1], n[2], n[0] * x[0] + n[1] * x[1] + n[2] * x[2]};
+    }
+    planes_.allocate(v.size(), tally_);
+    planes_.upload(v.data(), v.size());
+    nplanes_ = uint32_t(v.size());
   }
 
   void sort_by_cell() {
@@ -279,8 +295,17 @@ class SolverImpl final : public Solver {
                                                             kern, phys_.support2});
       });
     }
+    if (sps_) {
+      // SPS stresses of this state, before the forces that take their divergence
+      dispatch_kernel_only(cfg_, [&](auto kern) {
+        B::for_each(n_, SpsStress<decltype(kern)>{poscell_.data(), velrho.data(), mass_.data(), kind_.data(),
+                                                  cell_start_.data(), tau_.data(), grid_, kern,
+                                                  phys_.support2, phys_.sps});
+      });
+    }
     ForcesArgs fa{poscell_.data(), velrho.data(), mass_.data(), kind_.data(), cell_start_.data(),
-                  ace_.data(), dtterm_.data(), no_slip_ ? ghost_.data() : nullptr, n_,
+                  ace_.data(), dtterm_.data(), no_slip_ ? ghost_.data() : nullptr,
+                  sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
                   probes_.forces() > 0};
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
@@ -364,7 +389,10 @@ class SolverImpl final : public Solver {
   MemoryTally tally_;
   typename B::Workspace ws_;
   DeviceArray<B, double3v> pos_a_, pos_b_, pos_spare_;
-  bool no_slip_ = false;
+  bool no_slip_ = false, sps_ = false;
+  DeviceArray<B, SymTensor> tau_;   // laminar_sps only
+  DeviceArray<B, LjPlane> planes_;  // only when the case has /planes
+  uint32_t nplanes_ = 0;
   DeviceArray<B, float4v> velrho_a_, velrho_b_, f4_spare_, poscell_, ace_, ghost_;
   DeviceArray<B, float2v> dtterm_;
   DeviceArray<B, float> mass_, mass_spare_;
