@@ -76,7 +76,8 @@ def test_smoke_one_step(name, tmp_path):
 
 def test_fishpass_geometry_builds_and_study_is_refused():
     loaded = load_study("fishpass", "quick")
-    assert set(missing_features(loaded)) >= {"inlets", "outlets", "lj_planes"}
+    # inlets and outlets are still missing from the solver (LJ walls landed)
+    assert set(missing_features(loaded)) >= {"inlets", "outlets"}
     module = load_scene_module(loaded.directory)
     run = loaded.runs(False)[0]
     scene = module.build_geometry(Params(run.params(loaded)))
