@@ -25,25 +25,8 @@ from hydrosph.preprocess import Box, Mesh, Scene, inside_mesh
 
 # The SPHERIC Test 2 scene is the example scene file beside this script.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "examples"))
+from spheric2 import PHYSICS  # noqa: E402
 from spheric2 import scene as spheric2  # noqa: E402
-
-PHYSICS = dict(
-    kernel="wendland_c2",
-    rho0=1000.0,
-    c0_factor=20.0,
-    c0_depth=0.55,
-    gravity=(0, 0, -9.81),
-    viscosity="artificial",
-    alpha=0.05,
-    density_diffusion="molteni_colagrossi2009",
-    delta=0.1,
-    boundary="dbc",
-    integrator="predictor_corrector",
-    t_end=6.0,
-    output_interval=0.05,
-    probe_interval=0.001,
-    hfac=1.3,
-)
 
 
 def peak_rss_gib() -> float:
