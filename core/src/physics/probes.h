@@ -138,11 +138,18 @@ struct GroupForceComponent {
 
 namespace hydrosph {
 
-// Water level from the fluid fraction sampled at z0, z0 + dz, ...: the height of the
-// highest sample with fraction >= 0.5 (DualSPHysics GaugeSwl criterion); z0 if none.
+// Water level from the fluid fraction sampled at z0, z0 + dz, ...: where the fraction
+// falls through 0.5 above the highest sample that reaches it (DualSPHysics GaugeSwl
+// criterion), interpolated linearly to the next sample so that the level is not
+// quantised at dz; z0 if no sample reaches 0.5.
 HYDROSPH_HD double gauge_level_from_fraction(const float* frac, size_t k, double z0, double dz) {
-  for (size_t s = k; s-- > 0;)
-    if (frac[s] >= 0.5f) return z0 + double(s) * dz;
+  for (size_t s = k; s-- > 0;) {
+    if (frac[s] < 0.5f) continue;
+    double z = z0 + double(s) * dz;
+    if (s + 1 < k && frac[s] > frac[s + 1])
+      z += dz * (double(frac[s]) - 0.5) / (double(frac[s]) - double(frac[s + 1]));
+    return z;
+  }
   return z0;
 }
 
