@@ -27,7 +27,7 @@ BOUNDARIES = ("dbc",)
 FRICTIONS = ("full", "no_tangential", "no_viscous")
 WALL_VELOCITIES = ("zero", "adami2012")
 INTEGRATORS = ("predictor_corrector", "symplectic")
-RESERVED_GROUPS = ("bodies", "inlets", "outlets", "motions")
+RESERVED_GROUPS = ("bodies", "motions")
 
 # name -> (type, required, units). type: "int", "float", "str", "float3", "int3", "float2".
 # "required" is True, False (optional) or the name of the condition documented in
@@ -70,6 +70,7 @@ CONFIG_SCHEMA: dict[str, tuple[str, object, str]] = {
     "lj_r0": ("float", False, "m"),
     "lj_p1": ("float", False, ""),
     "lj_p2": ("float", False, ""),
+    "capacity": ("int", False, ""),
 }
 
 PARTICLE_UNITS = {
@@ -255,9 +256,63 @@ class Probes:
     force_names: list[str] = field(default_factory=list)
     force_groups: list[int] = field(default_factory=list)
     force_centers: list = field(default_factory=list)
+    section_names: list[str] = field(default_factory=list)
+    section_origins: list = field(default_factory=list)
+    section_edge_u: list = field(default_factory=list)
+    section_edge_v: list = field(default_factory=list)
+    section_normals: list = field(default_factory=list)
 
     def is_empty(self) -> bool:
-        return not (self.gauge_names or self.point_names or self.force_names)
+        return not (self.gauge_names or self.point_names or self.force_names or self.section_names)
+
+
+@dataclass
+class Inlet:
+    """One row of /inlets: the zone, its flow direction, the imposed components and the
+    velocity law u(t) as rows (t, u_x, u_y, u_z)."""
+
+    name: str
+    box_min: np.ndarray
+    box_max: np.ndarray
+    direction: np.ndarray
+    imposed: np.ndarray  # 3 x {0, 1}
+    table: np.ndarray  # K x 4
+
+    def axis(self) -> int:
+        return int(np.argmax(np.abs(self.direction)))
+
+    def generation_half(self) -> tuple[np.ndarray, np.ndarray]:
+        """The upstream half of the box (formats.md: the generation half)."""
+        ax = self.axis()
+        lo, hi = np.array(self.box_min, dtype=float), np.array(self.box_max, dtype=float)
+        mid = 0.5 * (lo[ax] + hi[ax])
+        if self.direction[ax] > 0:
+            hi[ax] = mid
+        else:
+            lo[ax] = mid
+        return lo, hi
+
+    def cross_section(self, dim: int) -> float:
+        """Area of the box across ``direction`` (2D: its height, per metre of width)."""
+        ext = np.asarray(self.box_max, dtype=float) - np.asarray(self.box_min, dtype=float)
+        axes = [0, 2] if dim == 2 else [0, 1, 2]
+        return float(np.prod([ext[a] for a in axes if a != self.axis()]))
+
+    def inflow_length(self, t_end: float) -> float:
+        """The integral of u(t).direction from 0 to t_end (m): u linear between rows,
+        constant before the first and after the last."""
+        t = np.asarray(self.table[:, 0], dtype=float)
+        un = np.asarray(self.table[:, 1:], dtype=float) @ np.asarray(self.direction, dtype=float)
+        knots = np.concatenate([[0.0], t[(t > 0) & (t < t_end)], [t_end]])
+        vals = np.interp(knots, t, un)
+        return float(np.sum(0.5 * (vals[1:] + vals[:-1]) * np.diff(knots)))
+
+
+@dataclass
+class Outlet:
+    name: str
+    box_min: np.ndarray
+    box_max: np.ndarray
 
 
 @dataclass
@@ -267,19 +322,189 @@ class Case:
     probes: Probes
     title: str = ""
     created_by: str = ""
-    planes: dict = field(default_factory=dict)  # /planes: name, point, normal (read only)
+    planes: dict = field(default_factory=dict)  # /planes: name, point, normal
+    inlets: list[Inlet] = field(default_factory=list)
+    outlets: list[Outlet] = field(default_factory=list)
 
 
-def _check_planes(planes: dict, cfg: dict) -> None:
-    """/planes (formats.md): lj_strength set, unit normals (the solver checks the rest)."""
-    if "lj_strength" not in cfg:
+def derived_capacity(n0: int, inlets, dp: float, dim: int, t_end: float) -> int:
+    """The capacity the solver derives when /config has none (formats.md, "Particle
+    capacity"): N0 + sum over inlets of 1.1 A (integral of u.direction dt) / dp^D."""
+    extra = sum(1.1 * i.cross_section(dim) * i.inflow_length(t_end) / dp**dim for i in inlets)
+    return int(n0 + np.ceil(extra)) if inlets else int(n0)
+
+
+def _axes(dim):
+    return [0, 2] if dim == 2 else [0, 1, 2]
+
+
+def _rows3(a, where, n):
+    a = np.asarray(a, dtype=float)
+    if a.shape != (n, 3):
+        raise _err(where, f"expected shape ({n}, 3), one row per name, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise _err(where, "values must be finite")
+    return a
+
+
+def _check_planes(planes: dict, cfg: dict, particles: dict) -> None:
+    """/planes (formats.md): names, unit normals into the fluid, 2D and periodic rules,
+    every fluid particle on the fluid side; lj_strength set."""
+    names = list(planes.get("name", []))
+    _check_names(names, "/planes/name")
+    n = _rows3(planes.get("normal"), "/planes/normal", len(names))
+    p = _rows3(planes.get("point"), "/planes/point", len(names))
+    if names and "lj_strength" not in cfg:
         raise _err("/config attribute 'lj_strength'", "required when the case has /planes")
-    n = np.asarray(planes["normal"], dtype=float)
-    p = np.asarray(planes["point"], dtype=float)
-    if n.shape != (len(planes["name"]), 3) or p.shape != n.shape:
-        raise _err("/planes", "expected point and normal of shape P x 3 for P names")
-    if not np.all(np.isfinite(n)) or np.any(np.abs(np.linalg.norm(n, axis=1) - 1) > 1e-6):
-        raise _err("/planes/normal", "expected finite unit vectors (|n| = 1 within 1e-6)")
+    per = np.asarray(cfg.get("periodic", [0, 0, 0]))
+    pos, kind = particles["position"], particles["kind"]
+    fluid = pos[kind == 0]
+    for k, nm in enumerate(names):
+        where = f"/planes row {k} (plane {nm!r})"
+        if abs(np.linalg.norm(n[k]) - 1) > 1e-6:
+            raise _err(
+                where,
+                f"normal {fmt(n[k])} must be a unit vector (|n| = 1 within 1e-6) pointing "
+                "into the fluid",
+            )
+        if cfg["dimension"] == 2 and (n[k, 1] != 0 or p[k, 1] != 0):
+            raise _err(where, "a 2D case lies in the x-z plane: point and normal have y = 0")
+        for ax in np.nonzero(per)[0]:
+            if n[k, ax] != 0:
+                raise _err(where, f"the normal has a component along periodic axis {'xyz'[ax]}")
+        if len(fluid):
+            d = (fluid - p[k]) @ n[k]
+            if np.any(d <= 0):
+                i = int(np.argmin(d))
+                raise _err(
+                    where,
+                    f"{np.count_nonzero(d <= 0)} fluid particle(s) start on or behind the plane "
+                    f"(d <= 0), e.g. at {fmt(fluid[i])} (d = {d[i]:.4g} m); the plane is "
+                    "infinite: every fluid particle must start at d > 0",
+                )
+
+
+def _check_box(lo, hi, where, cfg):
+    dim = cfg["dimension"]
+    dlo, dhi = cfg["domain_min"], cfg["domain_max"]
+    ax = _axes(dim)
+    if dim == 2 and (lo[1] != 0 or hi[1] != 0):
+        raise _err(where, "a 2D case lies in the x-z plane: box_min and box_max have y = 0")
+    if np.any(hi[ax] <= lo[ax]):
+        raise _err(where, f"box_max {fmt(hi)} must exceed box_min {fmt(lo)} on every axis")
+    if np.any(lo[ax] < dlo[ax]) or np.any(hi[ax] > dhi[ax]):
+        raise _err(
+            where,
+            f"the box {fmt(lo)} .. {fmt(hi)} must lie inside the domain {fmt(dlo)} .. {fmt(dhi)}",
+        )
+
+
+def _check_inlets(inlets, cfg: dict, particles: dict) -> None:
+    """/inlets (formats.md): names, boxes inside the domain, axis directions (not periodic,
+    not y in 2D), imposed 0/1, tables with t strictly increasing and u.direction >= 0,
+    halves at least 2h long, the generation half holding fluid."""
+    _check_names([i.name for i in inlets], "/inlets/name")
+    dim, h = cfg["dimension"], cfg["h"]
+    per = np.asarray(cfg.get("periodic", [0, 0, 0]))
+    pos, kind = particles["position"], particles["kind"]
+    fluid = pos[kind == 0]
+    for k, i in enumerate(inlets):
+        where = f"/inlets row {k} (inlet {i.name!r})"
+        lo, hi = np.asarray(i.box_min, dtype=float), np.asarray(i.box_max, dtype=float)
+        for what, v in (("box_min", lo), ("box_max", hi), ("direction", i.direction)):
+            if np.shape(v) != (3,) or not np.all(np.isfinite(v)):
+                raise _err(where, f"{what} must be 3 finite numbers, got {v!r}")
+        _check_box(lo, hi, where, cfg)
+        d = np.asarray(i.direction, dtype=float)
+        ax = int(np.argmax(np.abs(d)))
+        e = np.zeros(3)
+        e[ax] = np.sign(d[ax])
+        if not np.allclose(d, e, rtol=0, atol=1e-9):
+            raise _err(where, f"direction {fmt(d)} must be one of +-e_x, +-e_y, +-e_z")
+        if dim == 2 and ax == 1:
+            raise _err(where, "direction +-e_y is not allowed in a 2D case (x-z plane)")
+        if per[ax]:
+            raise _err(where, f"direction is along periodic axis {'xyz'[ax]}")
+        imp = np.asarray(i.imposed)
+        if imp.shape != (3,) or np.any((imp != 0) & (imp != 1)):
+            raise _err(where, f"imposed must be three 0/1 flags, got {i.imposed!r}")
+        half = 0.5 * (hi[ax] - lo[ax])
+        if half < 2 * h * (1 - 1e-9):
+            raise _err(
+                where,
+                f"each half of the zone is {half:.4g} m long along {'xyz'[ax]}; it must be at "
+                f"least the kernel support 2h = {2 * h:.4g} m (the zone at least 4h = "
+                f"{4 * h:.4g} m)",
+            )
+        t = np.asarray(i.table, dtype=float)
+        if t.ndim != 2 or t.shape[1] != 4 or len(t) < 1:
+            raise _err(where, f"table must have rows (t, u_x, u_y, u_z), got shape {t.shape}")
+        if not np.all(np.isfinite(t)):
+            raise _err(where, "table values must be finite")
+        if np.any(np.diff(t[:, 0]) <= 0):
+            raise _err(where, f"table times must be strictly increasing, got {t[:, 0].tolist()}")
+        un = t[:, 1:] @ e
+        if np.any(un < 0):
+            r = int(np.argmin(un))
+            raise _err(
+                where,
+                f"u.direction must be >= 0 (flow along the direction), row {r} has "
+                f"u = {fmt(t[r, 1:])} (u.direction = {un[r]:.4g} m/s)",
+            )
+        if dim == 2 and np.any(t[:, 2] != 0):
+            raise _err(where, "u_y of the table must be 0 in a 2D case")
+        glo, ghi = i.generation_half()
+        m = np.ones(len(fluid), dtype=bool)
+        for a in _axes(dim):
+            m &= (fluid[:, a] >= glo[a]) & (fluid[:, a] <= ghi[a])
+        if not np.any(m):
+            raise _err(
+                where,
+                f"the generation half {fmt(glo)} .. {fmt(ghi)} holds no fluid; the case must "
+                "start with it filled up to the water level (fill it in the scene)",
+            )
+
+
+def _check_outlets(outlets, cfg: dict) -> None:
+    _check_names([o.name for o in outlets], "/outlets/name")
+    for k, o in enumerate(outlets):
+        where = f"/outlets row {k} (outlet {o.name!r})"
+        lo, hi = np.asarray(o.box_min, dtype=float), np.asarray(o.box_max, dtype=float)
+        if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(np.r_[lo, hi])):
+            raise _err(where, "box_min and box_max must be 3 finite numbers each")
+        _check_box(lo, hi, where, cfg)
+
+
+def _check_sections(pr: Probes, dim: int) -> None:
+    names = pr.section_names
+    _check_names(names, "/probes/sections/name")
+    n = len(names)
+    org = _rows3(pr.section_origins, "/probes/sections/origin", n)
+    eu = _rows3(pr.section_edge_u, "/probes/sections/edge_u", n)
+    ev = _rows3(pr.section_edge_v, "/probes/sections/edge_v", n)
+    nrm = _rows3(pr.section_normals, "/probes/sections/normal", n)
+    for k, nm in enumerate(names):
+        where = f"flow-rate section {nm!r}"
+        if abs(np.linalg.norm(nrm[k]) - 1) > 1e-6:
+            raise _err(where, f"normal {fmt(nrm[k])} must be a unit vector (within 1e-6)")
+        edges = [("edge_u", eu[k]), ("e_y", np.array([0.0, 1.0, 0.0]))]
+        if dim == 3:
+            edges[1] = ("edge_v", ev[k])
+        elif org[k, 1] != 0 or eu[k, 1] != 0 or nrm[k, 1] != 0:
+            raise _err(where, "a 2D case lies in the x-z plane: origin, edge_u, normal have y = 0")
+        for what, e in edges:
+            L = np.linalg.norm(e)
+            if L == 0:
+                raise _err(where, f"{what} must not be zero")
+            if abs(nrm[k] @ e) / L > 1e-6:
+                raise _err(
+                    where,
+                    f"normal {fmt(nrm[k])} must be perpendicular to {what} {fmt(e)} (within 1e-6)",
+                )
+        if dim == 3 and np.linalg.norm(np.cross(eu[k], ev[k])) <= 1e-12 * (
+            np.linalg.norm(eu[k]) * np.linalg.norm(ev[k])
+        ):
+            raise _err(where, "edge_u and edge_v are parallel: the rectangle has no area")
 
 
 def _check_names(names, where):
@@ -291,8 +516,17 @@ def _check_names(names, where):
         raise _err(where, f"names must be unique; repeated: {', '.join(dup)}")
 
 
-def validate_case(particles: dict, config: dict, probes: Probes | None = None) -> dict:
-    """Check particles, /config and /probes together; return the coerced config."""
+def validate_case(
+    particles: dict,
+    config: dict,
+    probes: Probes | None = None,
+    *,
+    planes: dict | None = None,
+    inlets=(),
+    outlets=(),
+) -> dict:
+    """Check particles, /config, /probes, /planes, /inlets and /outlets together; return
+    the coerced config."""
     cfg = validate_config(config)
     dim = cfg["dimension"]
     lo, hi = cfg["domain_min"], cfg["domain_max"]
@@ -347,6 +581,25 @@ def validate_case(particles: dict, config: dict, probes: Probes | None = None) -
         )
     if np.any(particles["group"] < 0):
         raise _err("/particles/group", "group ids must be >= 0")
+    if np.any(kind == 2):
+        r0 = cfg.get("lj_r0", 0.0) or cfg["dp"]
+        if r0 > 2 * cfg["h"] * (1 + 1e-12):
+            raise _err(
+                "/config attribute 'lj_r0'",
+                f"lj boundary (kind 2) particles act within lj_r0 = {r0:g} m, which must not "
+                f"exceed the kernel support 2h = {2 * cfg['h']:g} m",
+            )
+    if "capacity" in cfg and cfg["capacity"] < n:
+        raise _err(
+            "/config attribute 'capacity'",
+            f"must be at least the case's particle count {n}, got {cfg['capacity']}",
+        )
+    if planes:
+        _check_planes(planes, cfg, particles)
+    if inlets:
+        _check_inlets(list(inlets), cfg, particles)
+    if outlets:
+        _check_outlets(list(outlets), cfg)
     if probes is not None:
         _check_names(probes.gauge_names, "/probes/gauges/name")
         _check_names(probes.point_names, "/probes/points/name")
@@ -382,6 +635,8 @@ def validate_case(particles: dict, config: dict, probes: Probes | None = None) -
                 )
             if not np.all(np.isfinite(np.asarray(c, dtype=float))):
                 raise _err(f"force probe {nm!r}", "center must be finite")
+        if probes.section_names:
+            _check_sections(probes, dim)
     return cfg
 
 
@@ -408,10 +663,15 @@ def write_case_file(
     *,
     title: str = "",
     created_by: str = "",
+    planes: dict | None = None,
+    inlets=(),
+    outlets=(),
 ) -> None:
     """Validate and write case.h5 atomically: a temporary file in the same folder, renamed
-    over ``path`` only when complete; nothing is left behind on error."""
-    cfg = validate_case(particles, config, probes)
+    over ``path`` only when complete; nothing is left behind on error. ``planes``: dict of
+    name, point, normal (/planes); ``inlets``, ``outlets``: lists of Inlet, Outlet."""
+    inlets, outlets = list(inlets), list(outlets)
+    cfg = validate_case(particles, config, probes, planes=planes, inlets=inlets, outlets=outlets)
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".part", dir=folder)
@@ -456,6 +716,49 @@ def write_case_file(
                         "center", data=np.asarray(probes.force_centers, dtype=np.float64)
                     )
                     g["center"].attrs["units"] = "m"
+                if probes.section_names:
+                    g = pr.create_group("sections")
+                    _write_strings(g, "name", probes.section_names)
+                    for ds, rows, units in (
+                        ("origin", probes.section_origins, "m"),
+                        ("edge_u", probes.section_edge_u, "m"),
+                        ("edge_v", probes.section_edge_v, "m"),
+                        ("normal", probes.section_normals, "1"),
+                    ):
+                        g.create_dataset(ds, data=np.asarray(rows, dtype=np.float64))
+                        g[ds].attrs["units"] = units
+            if planes and len(planes.get("name", [])):
+                g = f.create_group("planes")
+                _write_strings(g, "name", list(planes["name"]))
+                for ds, units in (("point", "m"), ("normal", "1")):
+                    g.create_dataset(ds, data=np.asarray(planes[ds], dtype=np.float64))
+                    g[ds].attrs["units"] = units
+            if inlets:
+                g = f.create_group("inlets")
+                _write_strings(g, "name", [i.name for i in inlets])
+                for ds, units in (("box_min", "m"), ("box_max", "m"), ("direction", "1")):
+                    g.create_dataset(
+                        ds, data=np.array([getattr(i, ds) for i in inlets], dtype=np.float64)
+                    )
+                    g[ds].attrs["units"] = units
+                g.create_dataset("imposed", data=np.array([i.imposed for i in inlets], np.int8))
+                g["imposed"].attrs["units"] = "1"
+                g.create_dataset(
+                    "table_rows", data=np.array([len(i.table) for i in inlets], np.int64)
+                )
+                g["table_rows"].attrs["units"] = "1"
+                g.create_dataset(
+                    "table", data=np.concatenate([np.asarray(i.table, np.float64) for i in inlets])
+                )
+                g["table"].attrs["units"] = "s, m/s, m/s, m/s"
+            if outlets:
+                g = f.create_group("outlets")
+                _write_strings(g, "name", [o.name for o in outlets])
+                for ds in ("box_min", "box_max"):
+                    g.create_dataset(
+                        ds, data=np.array([getattr(o, ds) for o in outlets], dtype=np.float64)
+                    )
+                    g[ds].attrs["units"] = "m"
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -500,14 +803,22 @@ def read_case_file(path) -> Case:
         config = dict(f["config"].attrs)
         planes = {}
         if "planes" in f:
-            for req in ("name", "point", "normal"):
-                if req not in f["planes"]:
-                    raise _err(f"/planes/{req}", "required dataset is missing")
+            _require(f, "planes", ("name", "point", "normal"))
             planes = {
                 "name": _strings(f["planes/name"]),
-                "point": f["planes/point"][()],
-                "normal": f["planes/normal"][()],
+                "point": _float_rows(f, "planes/point"),
+                "normal": _float_rows(f, "planes/normal"),
             }
+        inlets = _read_inlets(f) if "inlets" in f else []
+        outlets = []
+        if "outlets" in f:
+            _require(f, "outlets", ("name", "box_min", "box_max"))
+            names = _strings(f["outlets/name"])
+            lo, hi = _float_rows(f, "outlets/box_min"), _float_rows(f, "outlets/box_max")
+            for ds, a in (("box_min", lo), ("box_max", hi)):
+                if a.shape != (len(names), 3):
+                    raise _err(f"/outlets/{ds}", f"expected shape ({len(names)}, 3), got {a.shape}")
+            outlets = [Outlet(nm, lo[k], hi[k]) for k, nm in enumerate(names)]
         probes = Probes()
         if "probes" in f:
             p = f["probes"]
@@ -522,9 +833,73 @@ def read_case_file(path) -> Case:
                 probes.force_names = _strings(p["forces/name"])
                 probes.force_groups = [int(g) for g in p["forces/group"][()]]
                 probes.force_centers = list(p["forces/center"][()])
+            if "sections" in p:
+                _require(f, "probes/sections", ("name", "origin", "edge_u", "edge_v", "normal"))
+                probes.section_names = _strings(p["sections/name"])
+                probes.section_origins = list(_float_rows(f, "probes/sections/origin"))
+                probes.section_edge_u = list(_float_rows(f, "probes/sections/edge_u"))
+                probes.section_edge_v = list(_float_rows(f, "probes/sections/edge_v"))
+                probes.section_normals = list(_float_rows(f, "probes/sections/normal"))
         title = _to_str(f.attrs.get("title", ""))
         created_by = _to_str(f.attrs.get("created_by", ""))
-    cfg = validate_case(particles, config, probes)
-    if planes:
-        _check_planes(planes, cfg)
-    return Case(particles, cfg, probes, title, created_by, planes)
+    cfg = validate_case(particles, config, probes, planes=planes, inlets=inlets, outlets=outlets)
+    return Case(particles, cfg, probes, title, created_by, planes, inlets, outlets)
+
+
+def _require(f, group, names):
+    for req in names:
+        if req not in f[group]:
+            raise _err(f"/{group}/{req}", "required dataset is missing")
+
+
+def _float_rows(f, path):
+    a = f[path][()]
+    if a.dtype != np.float64:
+        raise _err(f"/{path}", f"expected dtype float64, got {a.dtype}")
+    return a
+
+
+def _read_inlets(f) -> list[Inlet]:
+    names_ = ("name", "box_min", "box_max", "direction", "imposed", "table_rows", "table")
+    _require(f, "inlets", names_)
+    names = _strings(f["inlets/name"])
+    n = len(names)
+    rows = {ds: _float_rows(f, f"inlets/{ds}") for ds in ("box_min", "box_max", "direction")}
+    for ds, a in rows.items():
+        if a.shape != (n, 3):
+            raise _err(
+                f"/inlets/{ds}", f"expected shape ({n}, 3), one row per inlet, got {a.shape}"
+            )
+    imposed, trows = f["inlets/imposed"][()], f["inlets/table_rows"][()]
+    if imposed.dtype != np.int8 or imposed.shape != (n, 3):
+        raise _err(
+            "/inlets/imposed",
+            f"expected int8 of shape ({n}, 3), got {imposed.dtype} {imposed.shape}",
+        )
+    if trows.dtype != np.int64 or trows.shape != (n,):
+        raise _err(
+            "/inlets/table_rows", f"expected int64 of shape ({n},), got {trows.dtype} {trows.shape}"
+        )
+    table = _float_rows(f, "inlets/table")
+    if table.ndim != 2 or table.shape[1] != 4:
+        raise _err(
+            "/inlets/table", f"expected shape (K, 4): rows (t, u_x, u_y, u_z), got {table.shape}"
+        )
+    if np.any(trows < 1) or int(trows.sum()) != len(table):
+        raise _err(
+            "/inlets/table_rows",
+            f"each inlet needs >= 1 row and the rows must add up to the {len(table)} rows of "
+            f"/inlets/table, got {trows.tolist()}",
+        )
+    start = np.concatenate([[0], np.cumsum(trows)])
+    return [
+        Inlet(
+            nm,
+            rows["box_min"][k],
+            rows["box_max"][k],
+            rows["direction"][k],
+            imposed[k].astype(np.int64),
+            table[start[k] : start[k + 1]],
+        )
+        for k, nm in enumerate(names)
+    ]

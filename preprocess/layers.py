@@ -156,3 +156,90 @@ def pointcloud_layers(geom: PointCloud, dp: float, dim: int, layers: int, direct
         pos[:, 1] = 0.0
         nrm[:, 1] = 0.0
     return pos, nrm
+
+
+def _box_lj_layer(geom, dp: float, dim: int, direction: str):
+    """A Box's Lennard-Jones layer: the surface of the box shrunk (inward) or grown
+    (outward) by dp/2, sampled at most dp/2 apart with exact edges and corners. Along an
+    axis where the box is thinner than dp the shrunk box collapses to the mid-plane (one
+    sheet for a thin wall)."""
+    s = geom._scale
+    off = 0.5 * dp / s
+    lo, hi = geom.lo.astype(float).copy(), geom.hi.astype(float).copy()
+    axes = [0, 2] if dim == 2 else [0, 1, 2]
+    for ax in axes:
+        if direction == "outward":
+            lo[ax] -= off
+            hi[ax] += off
+        elif hi[ax] - lo[ax] <= 2 * off:
+            lo[ax] = hi[ax] = 0.5 * (lo[ax] + hi[ax])
+        else:
+            lo[ax] += off
+            hi[ax] -= off
+    if dim == 2:
+        lo[1] = hi[1] = 0.0
+    step = 0.5 * dp / s
+
+    def ticks(ax):
+        n = max(1, int(np.ceil((hi[ax] - lo[ax]) / step - 1e-9))) if hi[ax] > lo[ax] else 0
+        return lo[ax] + (hi[ax] - lo[ax]) * np.arange(n + 1) / max(n, 1)
+
+    t = {ax: ticks(ax) for ax in (0, 1, 2)}
+    parts = []
+    for ax in axes:
+        others = [b for b in axes if b != ax]
+        for side in {lo[ax], hi[ax]}:
+            grids = np.meshgrid(*[t[b] for b in others], indexing="ij")
+            p = np.empty((grids[0].size, 3))
+            p[:, ax] = side
+            for b, g in zip(others, grids, strict=True):
+                p[:, b] = g.ravel()
+            if dim == 2:
+                p[:, 1] = 0.0
+            parts.append(p)
+    local = np.unique(np.concatenate(parts), axis=0)
+    pos = local @ geom._A.T + geom._t
+    if dim == 2:
+        pos[:, 1] = 0.0
+    return pos
+
+
+def lj_layer(geom, dp: float, dim: int, direction: str, lattice_origin, domain):
+    """One layer of Lennard-Jones wall particles (kind 2) at spacing dp/2 (twice the
+    fluid's linear density, the report's fish pass), dp/2 from the surface on the solid
+    side, where the first layer of lattice-cut dynamic boundaries would be: fluid on a
+    lattice aligned with the surface then starts exactly dp (the default lj_r0) from it.
+
+    Boxes get the exact shrunk (grown) surface (:func:`_box_lj_layer`); every other
+    geometry the sites of the lattice of spacing dp/2 that contains the fluid lattice
+    whose layer distance lies in [-3dp/4, -dp/4) (inward) or (dp/4, 3dp/4] (outward)."""
+    from .geometry import Box
+
+    if isinstance(geom, PointCloud):
+        raise PreprocessError("Lennard-Jones layers of point clouds are not implemented", geom.name)
+    if isinstance(geom, Box):
+        pos = _box_lj_layer(geom, dp, dim, direction)
+    else:
+        origin = np.asarray(lattice_origin, dtype=float) - 0.25 * dp
+        fine = Lattice(0.5 * dp, dim, origin)
+        lo, hi = _region(geom, dim, dp, domain, dp)
+        if geom.bounds(dim) is None:
+            lo, hi = np.maximum(lo, domain[0]), np.minimum(hi, domain[1])
+        a, b = (0.25 * dp, 0.75 * dp) if direction == "outward" else (-0.75 * dp, -0.25 * dp)
+
+        def keep(d):
+            return (d > a) & (d <= b) if direction == "outward" else (d >= a) & (d < b)
+
+        out = []
+        if geom._exact_sdf:
+            out = list(fine.select(lo, hi, lambda p: geom.layer_distance(p, dim, dp), a, b, keep))
+        else:
+            for pts in fine.sites(lo, hi):
+                out.append(pts[keep(geom.layer_distance(pts, dim, dp))])
+        pos = np.concatenate(out) if out else np.zeros((0, 3))
+    n = geom.normals(pos, dim, dp) if len(pos) else np.zeros((0, 3))
+    if direction == "outward":
+        n = -n
+    if dim == 2:
+        n[:, 1] = 0.0
+    return pos, n

@@ -1,10 +1,7 @@
-"""Roles the scene can describe but case schema version 1 cannot carry yet: moving and
-floating bodies, Lennard-Jones planes, inlet and outlet zones, flow-rate sections.
-
-They are recorded (and bodies get their mass properties) so that a scene can be written
-today; ``Scene.write_case`` refuses a scene that uses any of them, naming it, because the
-v1 solver would have to ignore them (docs/formats.md, "Groups reserved for later
-versions").
+"""Roles beyond particles: moving and floating bodies (recorded with their mass
+properties, not writable yet: case schema 1 reserves /bodies), Lennard-Jones planes and
+inlet zones as the scene records them before write_case resolves them into the /planes
+and /inlets of docs/formats.md.
 """
 
 from __future__ import annotations
@@ -31,27 +28,27 @@ class Body:
 class LJPlane:
     name: str
     point: np.ndarray
-    normal: np.ndarray
+    normal: np.ndarray  # unit, into the fluid
 
 
 @dataclass
-class Zone:
-    name: str
-    kind: str  # "inlet" or "outlet"
-    geometry: Geometry
-    velocity: np.ndarray | None = None
+class InletSpec:
+    """An inlet as given: the zone's corners, direction and imposed flags, and either a
+    velocity table (t, ux, uy, uz) or a discharge table (t, Q) with an optional wetted
+    area (None: from the fluid in the generation half at write time)."""
 
-
-@dataclass
-class Section:
     name: str
-    origin: np.ndarray
-    normal: np.ndarray
-    size: tuple
+    box_min: np.ndarray
+    box_max: np.ndarray
+    direction: np.ndarray
+    imposed: np.ndarray
+    velocity_table: np.ndarray | None = None
+    discharge_table: np.ndarray | None = None
+    wetted_area: float | None = None
 
 
 def unsupported_message(kind: str, name: str) -> str:
     return (
         f"{kind} {name!r} is not supported by the v1 solver yet (case schema version 1 "
-        "has no place for it); remove it from the scene to write a case"
+        "reserves /bodies and /motions); remove it from the scene to write a case"
     )

@@ -32,13 +32,17 @@ from . import case_file
 from .errors import PreprocessError, fmt
 from .geometry import Geometry, Mesh, PointCloud, Sphere
 from .lattice import Lattice
-from .layers import lattice_layers, pointcloud_layers, sphere_layers
+from .layers import lattice_layers, lj_layer, pointcloud_layers, sphere_layers
 from .massprops import mass_properties
-from .roles import Body, LJPlane, Section, Zone, unsupported_message
+from .roles import Body, InletSpec, LJPlane, unsupported_message
 from .summary import ObjectCount, Summary, estimate_gpu_bytes, quicklook
 
 #: Two particles closer than this fraction of dp overlap.
 OVERLAP = 0.5
+#: Fluid must start at least this fraction of lj_r0 from Lennard-Jones walls (particles
+#: and planes): at 0.9 r0 a particle at rest gains about 0.4 sqrt(D) from the wall force,
+#: at r0/2 more than the speed of sound of a typical case (a blow-up at the first step).
+LJ_MIN_GAP = 0.9
 
 
 @dataclass
@@ -70,6 +74,7 @@ class _Batch:
     on_lattice: bool
     nrm: np.ndarray | None = None
     vel: np.ndarray | None = None
+    kind: int = 1
 
 
 def _vec3(v, what, owner="Scene"):
@@ -77,6 +82,39 @@ def _vec3(v, what, owner="Scene"):
     if a.shape != (3,) or not np.all(np.isfinite(a)):
         raise PreprocessError(f"{what} must be three finite numbers, got {v!r}", owner)
     return a
+
+
+def _unit(v, what, owner):
+    a = _vec3(v, what, owner)
+    n = np.linalg.norm(a)
+    if n == 0:
+        raise PreprocessError(f"{what} must not be zero", owner)
+    return a / n
+
+
+_AXIS_NAMES = {"+x": 0, "-x": 0, "+y": 1, "-y": 1, "+z": 2, "-z": 2, "x": 0, "y": 1, "z": 2}
+
+
+def _axis_direction(direction, owner) -> np.ndarray:
+    """+-e_x, +-e_y or +-e_z from a vector or a name like "+x"."""
+    if isinstance(direction, str):
+        key = direction.strip().lower()
+        if key not in _AXIS_NAMES:
+            raise PreprocessError(
+                f"direction must be one of +x, -x, +y, -y, +z, -z, got {direction!r}", owner
+            )
+        d = np.zeros(3)
+        d[_AXIS_NAMES[key]] = -1.0 if key.startswith("-") else 1.0
+        return d
+    a = _vec3(direction, "direction", owner)
+    ax = int(np.argmax(np.abs(a)))
+    e = np.zeros(3)
+    e[ax] = np.sign(a[ax])
+    if not np.allclose(a / max(np.linalg.norm(a), 1e-300), e, rtol=0, atol=1e-9):
+        raise PreprocessError(
+            f"direction {fmt(a)} must be along an axis: one of +-e_x, +-e_y, +-e_z", owner
+        )
+    return e
 
 
 def _first_of_coincident(pos: np.ndarray, tol: float) -> np.ndarray:
@@ -161,11 +199,15 @@ class Scene:
         self.title = str(title)
         self.operations: list[_Op] = []
         self.probes = case_file.Probes()
-        #: Roles recorded for later schema versions; write_case refuses them (roles.py).
+        #: Bodies are recorded for a later schema version; write_case refuses them.
         self.bodies: list[Body] = []
         self.lj_planes: list[LJPlane] = []
-        self.zones: list[Zone] = []
-        self.sections: list[Section] = []
+        self.inlets: list[InletSpec] = []
+        self.outlets: list[case_file.Outlet] = []
+        #: /config attributes the scene sets itself (lennard_jones, set_capacity).
+        self._config: dict = {}
+        self._config_notes: list[str] = []
+        self._lj_strength_rule = None
         self._built: Particles | None = None
         self._summary: Summary | None = None
 
@@ -196,21 +238,42 @@ class Scene:
         self,
         geometry: Geometry,
         *,
-        layers: int = 3,
+        layers: int | None = None,
         direction: str = "outward",
         group: int = 0,
         method: str = "auto",
+        model: str = "dbc",
     ):
-        """``layers`` layers of fixed boundary particles dp apart along the surface.
+        """Fixed boundary particles along the surface of ``geometry``.
+
+        ``model="dbc"`` (default): ``layers`` (default 3) layers of dynamic boundary
+        particles (kind 1) dp apart. ``model="lj"``: one layer of Lennard-Jones wall
+        particles (kind 2; Monaghan 1994) at spacing dp/2 (twice the fluid's linear
+        density), dp/2 from the surface on the solid side, so that fluid on a lattice
+        aligned with the surface starts at dp (the default lj_r0) from them; a Box gets
+        its exact surface (a wall thinner than dp becomes one sheet in its mid-plane),
+        other shapes a cut of the dp/2 lattice. LJ walls need /config ``lj_strength``
+        (:meth:`lennard_jones`) and fluid at least 0.9 lj_r0 away (checked at write).
 
         ``direction``: ``"outward"`` puts the layers outside the geometry (a tank: fluid
         inside, walls around it), ``"inward"`` inside it (a solid obstacle: remove the
         fluid inside it with ``unfill``). ``group``: id (>= 0) for force probes.
-        ``method``: ``"lattice"`` (sites of the fluid lattice cut by the distance to the
-        surface; any geometry but point clouds), ``"surface"`` (shifted copies of a
+        ``method`` (dbc): ``"lattice"`` (sites of the fluid lattice cut by the distance to
+        the surface; any geometry but point clouds), ``"surface"`` (shifted copies of a
         surface sampling; spheres and point clouds) or ``"auto"`` (surface for point
         clouds, lattice otherwise). Each particle keeps the unit normal pointing out of
         the solid into the fluid side."""
+        if model not in ("dbc", "lj"):
+            raise PreprocessError(f"model must be 'dbc' or 'lj', got {model!r}", geometry.name)
+        if model == "lj":
+            if layers not in (None, 1):
+                raise PreprocessError(
+                    f"a Lennard-Jones wall is one layer at dp/2 spacing, got layers={layers!r}",
+                    geometry.name,
+                )
+            layers = 1
+        elif layers is None:
+            layers = 3
         if not isinstance(layers, int | np.integer) or layers < 1:
             raise PreprocessError(
                 f"layers must be a positive integer, got {layers!r}", geometry.name
@@ -221,9 +284,20 @@ class Scene:
             )
         if not isinstance(group, int | np.integer) or group < 0:
             raise PreprocessError(f"group must be an integer >= 0, got {group!r}", geometry.name)
+        if model == "lj":
+            if method not in ("auto", "lattice"):
+                raise PreprocessError(
+                    "Lennard-Jones walls have their own layout; leave method='auto'",
+                    geometry.name,
+                )
+            if isinstance(geometry, PointCloud):
+                raise PreprocessError(
+                    "Lennard-Jones walls of point clouds are not implemented", geometry.name
+                )
+            method = "lj"
         if method == "auto":
             method = "surface" if isinstance(geometry, PointCloud) else "lattice"
-        if method not in ("lattice", "surface"):
+        if method not in ("lattice", "surface", "lj"):
             raise PreprocessError(
                 f"method must be 'auto', 'lattice' or 'surface', got {method!r}", geometry.name
             )
@@ -243,6 +317,7 @@ class Scene:
             direction=direction,
             group=int(group),
             method=method,
+            model=model,
         )
 
     def unfill(self, geometry: Geometry, *, distance: float | None = None):
@@ -357,48 +432,247 @@ class Scene:
         return b
 
     def lj_plane(self, name: str, point, normal) -> LJPlane:
-        """A frictionless repulsive (Lennard-Jones) wall plane. Not writable to schema 1."""
-        p = LJPlane(name, _vec3(point, "point", name), _vec3(normal, "normal", name))
+        """An infinite frictionless Lennard-Jones wall plane (/planes) through ``point``
+        with ``normal`` pointing into the fluid (normalised here). Fluid must start at
+        d > 0 of it, and at least 0.9 lj_r0 away (checked at write): put the plane
+        lj_r0 - dp/2 outside the wall the fluid fills up to (dp/2 with the default
+        lj_r0 = dp), where the first dynamic-boundary layer would be."""
+        self._role_name(name, [p.name for p in self.lj_planes], "LJ plane")
+        pt = _vec3(point, "point", name)
+        n = _unit(normal, "normal", name)
+        if self.dimension == 2 and (pt[1] != 0 or n[1] != 0):
+            raise PreprocessError(
+                "a 2D scene lies in the x-z plane: point and normal need y = 0", name
+            )
+        p = LJPlane(name, pt, n)
         self.lj_planes.append(p)
-        self._built = None
+        self._summary = None
         return p
 
-    def inlet(self, name: str, geometry: Geometry, velocity) -> Zone:
-        """A pseudo-inlet zone imposing ``velocity``. Not writable to schema 1."""
-        z = Zone(name, "inlet", geometry, _vec3(velocity, "velocity", name))
-        self.zones.append(z)
-        self._built = None
-        return z
+    def lennard_jones(
+        self,
+        strength: float | None = None,
+        *,
+        factor: float | None = None,
+        depth: float | None = None,
+        r0: float | None = None,
+        p1: float | None = None,
+        p2: float | None = None,
+    ) -> None:
+        """/config ``lj_strength`` (D, m^2/s^2) and optionally ``lj_r0``, ``lj_p1``,
+        ``lj_p2`` of the Lennard-Jones walls. Give ``strength``, or ``factor`` k with
+        ``depth`` H for D = k |g| H (formats.md: "normally k g H with H the largest water
+        depth, k about 1-5"; resolved with the physics' gravity and recorded in
+        ``derivation``). Physics giving the same attributes is refused (given twice)."""
+        if (strength is None) == (factor is None):
+            raise PreprocessError(
+                "give strength (m^2/s^2) or factor with depth (D = factor |g| depth)",
+                "lennard_jones",
+            )
+        if factor is not None:
+            if depth is None or not float(depth) > 0 or not float(factor) > 0:
+                raise PreprocessError(
+                    f"factor and depth must be > 0, got factor={factor!r}, depth={depth!r}",
+                    "lennard_jones",
+                )
+            self._lj_strength_rule = (float(factor), float(depth))
+            self._config.pop("lj_strength", None)
+        else:
+            if not float(strength) > 0:
+                raise PreprocessError(f"strength must be > 0, got {strength!r}", "lennard_jones")
+            self._lj_strength_rule = None
+            self._config["lj_strength"] = float(strength)
+        for key, v in (("lj_r0", r0), ("lj_p1", p1), ("lj_p2", p2)):
+            if v is not None:
+                self._config[key] = float(v)
 
-    def outlet(self, name: str, geometry: Geometry) -> Zone:
-        """A particle-deleting outlet zone. Not writable to schema 1."""
-        z = Zone(name, "outlet", geometry)
-        self.zones.append(z)
-        self._built = None
-        return z
+    def set_capacity(self, capacity: int) -> None:
+        """/config ``capacity``: the most particles the run may hold (formats.md,
+        "Particle capacity"). Left unset, the solver derives it from the inflow."""
+        if not isinstance(capacity, int | np.integer) or capacity < 1:
+            raise PreprocessError(
+                f"capacity must be a positive integer, got {capacity!r}", "set_capacity"
+            )
+        self._config["capacity"] = int(capacity)
+        self._summary = None
 
-    def section(self, name: str, origin, normal, size) -> Section:
-        """A flow-rate section (rectangle ``size`` = (w, h) about ``origin``). Not writable
-        to schema 1 (its /probes have no sections)."""
-        s = Section(
-            name,
-            _vec3(origin, "origin", name),
-            _vec3(normal, "normal", name),
-            tuple(float(v) for v in size),
-        )
-        self.sections.append(s)
-        self._built = None
-        return s
+    def _role_name(self, name, names, what):
+        if not isinstance(name, str) or not name:
+            raise PreprocessError(f"{what} name must be a non-empty string, got {name!r}")
+        if name in names:
+            raise PreprocessError(f"{what} name is already used", name)
+
+    def _zone_box(self, name, geometry, what):
+        """Corners of an axis-aligned Box zone inside the domain (2D: y = 0)."""
+        from .geometry import Box
+
+        if not isinstance(geometry, Box):
+            raise PreprocessError(
+                f"{what} zone must be a Box (formats.md: an axis-aligned box), got "
+                f"{type(geometry).__name__}",
+                name,
+            )
+        A = geometry._A / geometry._scale
+        if not np.allclose(np.abs(A), np.round(np.abs(A)), atol=1e-9):
+            raise PreprocessError(
+                f"{what} zone must be axis-aligned (rotated by multiples of 90 degrees only)",
+                name,
+            )
+        lo, hi = geometry.bounds(self.dimension)
+        lo, hi = lo.copy(), hi.copy()
+        axes = [0, 2] if self.dimension == 2 else [0, 1, 2]
+        if self.dimension == 2:
+            lo[1] = hi[1] = 0.0
+        dlo, dhi = self.domain
+        tol = 1e-9 * self.dp
+        if np.any(lo[axes] < dlo[axes] - tol) or np.any(hi[axes] > dhi[axes] + tol):
+            raise PreprocessError(
+                f"{what} box {fmt(lo)} .. {fmt(hi)} must lie inside the domain "
+                f"{fmt(dlo)} .. {fmt(dhi)}",
+                name,
+            )
+        return lo, hi
+
+    def inlet(
+        self,
+        name: str,
+        geometry: Geometry,
+        direction,
+        *,
+        velocity=None,
+        discharge=None,
+        wetted_area: float | None = None,
+        imposed=(1, 1, 1),
+    ) -> InletSpec:
+        """A pseudo-inlet (/inlets; report section 3.6.4): the Box ``geometry`` cut across
+        ``direction`` (+-e_x, +-e_y, +-e_z, or "+x", "-z", ...) into a generation half
+        upstream (kept full of fluid moving at the imposed velocity) and a fade half.
+
+        The velocity: ``velocity`` = (ux, uy, uz) constant, or rows (t, ux, uy, uz)
+        interpolated linearly in t; or ``discharge`` = Q (m^3/s; in 2D m^2/s) constant or
+        rows (t, Q), giving u = Q / A along ``direction`` with A = ``wetted_area`` or,
+        left out, the cross-section of the fluid the scene puts in the generation half
+        (its volume over the half's length: the flux the particles deliver). How u was
+        derived goes into /config ``derivation``. ``imposed``: which components are
+        imposed (1) or left free (0). The generation half must hold fluid at the start
+        (fill it): write_case refuses it otherwise."""
+        self._role_name(name, [i.name for i in self.inlets], "inlet")
+        lo, hi = self._zone_box(name, geometry, "inlet")
+        d = _axis_direction(direction, name)
+        if self.dimension == 2 and d[1] != 0:
+            raise PreprocessError("direction +-e_y is not allowed in a 2D scene", name)
+        imp = np.asarray(imposed).reshape(-1)
+        if imp.shape != (3,) or not np.all(np.isin(imp, (0, 1))):
+            raise PreprocessError(f"imposed must be three 0/1 flags, got {imposed!r}", name)
+        if (velocity is None) == (discharge is None):
+            raise PreprocessError("give velocity or discharge (one of them)", name)
+        spec = InletSpec(name, lo, hi, d, imp.astype(np.int64))
+        if velocity is not None:
+            t = np.asarray(velocity, dtype=float)
+            if t.shape == (3,):
+                t = np.concatenate([[0.0], t])[None, :]
+            if t.ndim != 2 or t.shape[1] != 4 or len(t) < 1:
+                raise PreprocessError(
+                    f"velocity must be (ux, uy, uz) or rows (t, ux, uy, uz), got shape {t.shape}",
+                    name,
+                )
+            spec.velocity_table = t
+        else:
+            q = np.asarray(discharge, dtype=float)
+            if q.shape == ():
+                q = np.array([[0.0, float(q)]])
+            if q.ndim != 2 or q.shape[1] != 2 or len(q) < 1:
+                raise PreprocessError(
+                    f"discharge must be Q or rows (t, Q), got shape {q.shape}", name
+                )
+            if np.any(q[:, 1] < 0):
+                raise PreprocessError("discharge must be >= 0 (flow along direction)", name)
+            if wetted_area is not None and not float(wetted_area) > 0:
+                raise PreprocessError(f"wetted_area must be > 0, got {wetted_area!r}", name)
+            spec.discharge_table = q
+            spec.wetted_area = None if wetted_area is None else float(wetted_area)
+        self._check_table(spec.velocity_table, spec.discharge_table, d, name)
+        self.inlets.append(spec)
+        self._summary = None
+        return spec
+
+    def _check_table(self, vt, qt, d, name):
+        t = (vt if vt is not None else qt)[:, 0]
+        tab = vt if vt is not None else qt
+        if not np.all(np.isfinite(tab)):
+            raise PreprocessError("the velocity law must be finite numbers", name)
+        if np.any(np.diff(t) <= 0):
+            raise PreprocessError(f"times must be strictly increasing, got {t.tolist()}", name)
+        if vt is not None:
+            un = vt[:, 1:] @ d
+            if np.any(un < 0):
+                r = int(np.argmin(un))
+                raise PreprocessError(
+                    f"u.direction must be >= 0: row {r} has u = {fmt(vt[r, 1:])} against "
+                    f"direction {fmt(d)}",
+                    name,
+                )
+            if self.dimension == 2 and np.any(vt[:, 2] != 0):
+                raise PreprocessError("u_y must be 0 in a 2D scene", name)
+
+    def outlet(self, name: str, geometry: Geometry) -> case_file.Outlet:
+        """A particle-deleting outlet zone (/outlets): an axis-aligned Box inside the
+        domain; fluid that ends a step inside it is deleted."""
+        self._role_name(name, [o.name for o in self.outlets], "outlet")
+        lo, hi = self._zone_box(name, geometry, "outlet")
+        o = case_file.Outlet(name, lo, hi)
+        self.outlets.append(o)
+        self._summary = None
+        return o
+
+    def section(self, name: str, origin, edge_u, edge_v=(0.0, 0.0, 0.0), normal=None) -> None:
+        """A flow-rate section (/probes/sections): the rectangle ``origin`` + s ``edge_u``
+        + t ``edge_v`` (s, t in [0, 1]; in 2D the segment ``origin`` + s ``edge_u``, per
+        metre of width, ``edge_v`` ignored). ``normal`` gives the positive flow direction
+        (normalised here; it must be perpendicular to the edges); default: edge_u x
+        edge_v (3D), e_y x edge_u (2D)."""
+        self._probe_name(name, self.probes.section_names)
+        o = _vec3(origin, "origin", name)
+        eu = _vec3(edge_u, "edge_u", name)
+        ev = _vec3(edge_v, "edge_v", name)
+        if self.dimension == 2:
+            ev = np.zeros(3)
+            if o[1] != 0 or eu[1] != 0:
+                raise PreprocessError("a 2D scene's sections lie at y = 0 (origin, edge_u)", name)
+        if normal is None:
+            n = np.cross(eu, ev) if self.dimension == 3 else np.cross([0.0, 1.0, 0.0], eu)
+            if np.linalg.norm(n) == 0:
+                raise PreprocessError(
+                    "edges are zero or parallel: the section has no area (give two edges)", name
+                )
+            n = n / np.linalg.norm(n)
+        else:
+            n = _unit(normal, "normal", name)
+        if self.dimension == 2 and n[1] != 0:
+            raise PreprocessError("a 2D scene's section normal has y = 0", name)
+        edges = [("edge_u", eu)] + ([("edge_v", ev)] if self.dimension == 3 else [])
+        for what, e in edges:
+            L = np.linalg.norm(e)
+            if L == 0:
+                raise PreprocessError(f"{what} must not be zero", name)
+            if abs(n @ e) / L > 1e-6:
+                raise PreprocessError(
+                    f"normal {fmt(n)} must be perpendicular to {what} {fmt(e)}", name
+                )
+        corners = [o, o + eu] + ([o + ev, o + eu + ev] if self.dimension == 3 else [])
+        for c in corners:
+            self._probe_position(name, c)
+        pr = self.probes
+        pr.section_names.append(name)
+        pr.section_origins.append(o)
+        pr.section_edge_u.append(eu)
+        pr.section_edge_v.append(ev)
+        pr.section_normals.append(n)
+        self._summary = None
 
     def _refuse_unsupported(self):
         for b in self.bodies:
             raise PreprocessError(unsupported_message(f"{b.motion} body", b.name), b.name)
-        for p in self.lj_planes:
-            raise PreprocessError(unsupported_message("Lennard-Jones plane", p.name), p.name)
-        for z in self.zones:
-            raise PreprocessError(unsupported_message(z.kind, z.name), z.name)
-        for s in self.sections:
-            raise PreprocessError(unsupported_message("flow-rate section", s.name), s.name)
 
     # ------------------------------------------------------------------ build
     def _lattice(self, staggered=False):
@@ -570,7 +844,10 @@ class Scene:
                 continue
             g, o = op.geom, op.opts
             on_lat = o["method"] == "lattice"
-            if not on_lat and isinstance(g, PointCloud):
+            lj = o["method"] == "lj"
+            if lj:
+                pos, nrm = lj_layer(g, dp, dim, o["direction"], self.lattice_origin, self.domain)
+            elif not on_lat and isinstance(g, PointCloud):
                 pos, nrm = pointcloud_layers(g, dp, dim, o["layers"], o["direction"])
             elif not on_lat:
                 pos, nrm = sphere_layers(g, dp, dim, o["layers"], o["direction"])
@@ -578,7 +855,7 @@ class Scene:
                 pos, nrm = lattice_layers(
                     g, self._lattice(), o["layers"], o["direction"], self.domain
                 )
-            if o["direction"] == "inward":
+            if o["direction"] == "inward" and not lj:
                 self._check_inward(op, pos)
             if len(pos) == 0:
                 raise PreprocessError(
@@ -591,11 +868,14 @@ class Scene:
                 keep = _first_of_coincident(pos, 1e-6 * dp)
                 pos, nrm = pos[keep], nrm[keep]
             if bnd:
-                keep = ~self._near(pos, on_lat, bnd, OVERLAP * dp, occ_b)
+                # Where walls meet the first call wins: a particle within half its own
+                # spacing (dp/2; dp/4 for LJ walls at dp/2 spacing) of an earlier one goes.
+                radius = OVERLAP * dp * (0.5 if lj else 1.0)
+                keep = ~self._near(pos, on_lat, bnd, radius, occ_b)
                 pos, nrm = pos[keep], nrm[keep]
             if on_lat:
                 occ_b.add(pos)
-            bnd.append(_Batch(pos, i, on_lat, nrm=nrm))
+            bnd.append(_Batch(pos, i, on_lat, nrm=nrm, kind=2 if lj else 1))
         return bnd
 
     def _punch(self, bnd: list[_Batch], occ_b: _Occupancy) -> None:
@@ -697,12 +977,13 @@ class Scene:
         n = sum(len(b.pos) for b in batches)
         if n == 0:
             raise PreprocessError("the scene has no particles: add fill or boundary calls", "Scene")
-        nb = sum(len(b.pos) for b in bnd)
         pos = np.concatenate([b.pos for b in batches])
         normal = np.zeros_like(pos)
         velocity = np.zeros_like(pos)
-        kind = np.zeros(n, dtype=np.uint8)
-        kind[:nb] = 1
+        kind = np.concatenate(
+            [np.full(len(b.pos), b.kind, dtype=np.uint8) for b in bnd]
+            + [np.zeros(sum(len(b.pos) for b in fl), dtype=np.uint8)]
+        )
         group = np.zeros(n, dtype=np.int32)
         source = np.zeros(n, dtype=np.int32)
         k = 0
@@ -779,9 +1060,10 @@ class Scene:
             )
         groups = {
             int(g): int(n)
-            for g, n in zip(*np.unique(p.group[p.kind == 1], return_counts=True), strict=True)
+            for g, n in zip(*np.unique(p.group[p.kind > 0], return_counts=True), strict=True)
         }
         lo, hi = self.domain
+        capacity, capacity_note = self._capacity(len(p))
         return Summary(
             dimension=self.dimension,
             dp=self.dp,
@@ -789,26 +1071,45 @@ class Scene:
             domain_max=tuple(hi.tolist()),
             fluid=int(np.count_nonzero(p.kind == 0)),
             boundary=int(np.count_nonzero(p.kind == 1)),
+            lj_boundary=int(np.count_nonzero(p.kind == 2)),
             groups=groups,
             objects=objects,
             min_feature_particles=best,
             min_feature_object=best_name,
             estimated_gpu_bytes=estimate_gpu_bytes(
-                len(p), lo, hi, self._h, self.dimension, self._probe_samples()
+                capacity, lo, hi, self._h, self.dimension, self._probe_samples()
             ),
+            capacity=capacity,
+            capacity_note=capacity_note,
             build_seconds=seconds,
             probes={
                 "gauges": list(self.probes.gauge_names),
                 "points": list(self.probes.point_names),
                 "forces": list(self.probes.force_names),
+                "sections": list(self.probes.section_names),
             },
+            planes=[q.name for q in self.lj_planes],
+            inlets=[i.name for i in self.inlets],
+            outlets=[o.name for o in self.outlets],
             declared_unsupported=[
                 f"body {b.name} (mass {b.mass_properties.mass:.4g} kg)" for b in self.bodies
-            ]
-            + [f"LJ plane {p.name}" for p in self.lj_planes]
-            + [f"{z.kind} {z.name}" for z in self.zones]
-            + [f"section {s.name}" for s in self.sections],
+            ],
         )
+
+    def _capacity(self, n0: int) -> tuple[int, str]:
+        """Particles the solver will allocate: /config capacity if the scene sets it, else
+        the solver's own derivation from the inflow (formats.md, "Particle capacity"),
+        which needs t_end (known at write_case); before that, the initial count."""
+        if "capacity" in self._config:
+            return int(self._config["capacity"]), "given"
+        if not self.inlets:
+            return n0, "no inlets: the initial count"
+        if self._t_end_case is None or self._inlets_case is None:
+            return n0, "inlets: the initial count until write_case knows t_end and u(t)"
+        c = case_file.derived_capacity(
+            n0, self._inlets_case, self.dp, self.dimension, float(self._t_end_case)
+        )
+        return c, f"derived from the inflow up to t_end = {self._t_end_case:g} s (as the solver)"
 
     #: Smoothing length used for the memory estimate until write_case knows the real one.
     _h_default_factor = 1.3
@@ -827,7 +1128,7 @@ class Scene:
     def summary(self) -> Summary:
         """Counts per role and object, smallest feature in particles, GPU memory estimate."""
         p = self.build()
-        if self._summary is None:
+        if self._summary is None or self._summary.capacity != self._capacity(len(p))[0]:
             self._summary = self._make_summary(p, self._build_seconds)
         return self._summary
 
@@ -877,6 +1178,28 @@ class Scene:
             notes.append(
                 f"c0 = c0_factor * sqrt(|g| * c0_depth) = {fac:g} * sqrt({g:g} * {depth:g}) m/s"
             )
+        for key, val in self._config.items():
+            if key in cfg:
+                raise PreprocessError(
+                    f"physics gives {key} = {cfg[key]!r} but the scene sets it "
+                    f"({val!r}); give it once",
+                    "write_case",
+                )
+            cfg[key] = val
+        if self._lj_strength_rule is not None:
+            if "lj_strength" in cfg:
+                raise PreprocessError(
+                    "physics gives lj_strength but the scene derives it (lennard_jones "
+                    "factor, depth); give it once",
+                    "write_case",
+                )
+            fac, depth = self._lj_strength_rule
+            g = np.linalg.norm(np.asarray(cfg.get("gravity", (0, 0, -9.81)), dtype=float))
+            cfg["lj_strength"] = fac * g * depth
+            notes.append(
+                f"lj_strength = k * |g| * H = {fac:g} * {g:g} * {depth:g} m = "
+                f"{cfg['lj_strength']:.6g} m^2/s^2 (H the largest water depth)"
+            )
         if notes:
             cfg["derivation"] = "; ".join(notes)
         return cfg
@@ -887,8 +1210,11 @@ class Scene:
         ``physics``: the /config attributes of formats.md by their names (kernel, rho0,
         c0 or c0_factor + c0_depth, gravity, viscosity, alpha / nu, density_diffusion,
         delta, boundary, integrator, t_end, output_interval, probe_interval and the
-        optional ones), with ``hfac`` allowed instead of ``h``. Particle masses are
-        rho0 dp^d, densities rho0. Returns the build summary."""
+        optional ones, capacity and lj_* included), with ``hfac`` allowed instead of
+        ``h``. Particle masses are rho0 dp^d (LJ wall particles, at dp/2 spacing,
+        rho0 (dp/2)^d), densities rho0. The scene adds /planes, /inlets (velocities
+        derived from discharges here, noted in ``derivation``), /outlets and
+        /probes/sections. Returns the build summary."""
         from . import __version__
 
         self._refuse_unsupported()
@@ -905,16 +1231,50 @@ class Scene:
             ) from None
         if not rho0 > 0:
             raise PreprocessError(f"must be > 0, got {rho0}", "/config attribute 'rho0'")
+        lj_used = bool(self.lj_planes) or bool(np.any(p.kind == 2))
+        if lj_used and "lj_strength" not in cfg:
+            what = "LJ planes" if self.lj_planes else "Lennard-Jones wall particles"
+            raise PreprocessError(
+                f"required when the case has {what}: set it with scene.lennard_jones("
+                "strength=...) or factor=, depth= (D = k |g| H), or physics['lj_strength']",
+                "/config attribute 'lj_strength'",
+            )
+        if np.any(p.kind == 2) and isinstance(cfg.get("h"), int | float):
+            if self._lj_r0(cfg) > 2 * cfg["h"] * (1 + 1e-12):
+                raise PreprocessError(
+                    f"Lennard-Jones wall particles act within lj_r0 = {self._lj_r0(cfg):g} m, "
+                    f"which must not exceed the kernel support 2h = {2 * cfg['h']:g} m",
+                    "/config attribute 'lj_r0'",
+                )
+        if lj_used:
+            self._check_lj_gap(p, cfg)
+        inlets, notes = self._resolve_inlets(p)
+        if notes:
+            cfg["derivation"] = "; ".join(
+                ([cfg["derivation"]] if cfg.get("derivation") else []) + notes
+            )
         n = len(p)
+        mass = np.full(n, rho0 * self.dp**self.dimension)
+        mass[p.kind == 2] = rho0 * (0.5 * self.dp) ** self.dimension
         particles = {
             "position": p.position,
             "velocity": p.velocity,
             "density": np.full(n, rho0),
-            "mass": np.full(n, rho0 * self.dp**self.dimension),
+            "mass": mass,
             "kind": p.kind,
             "group": p.group,
             "normal": p.normal,
         }
+        planes = None
+        if self.lj_planes:
+            planes = {
+                "name": [q.name for q in self.lj_planes],
+                "point": np.array([q.point for q in self.lj_planes]),
+                "normal": np.array([q.normal for q in self.lj_planes]),
+            }
+        self._t_end_case = cfg.get("t_end")
+        self._inlets_case = inlets
+        self._summary = None
         case_file.write_case_file(
             os.fspath(path),
             particles,
@@ -922,8 +1282,120 @@ class Scene:
             self.probes,
             title=self.title,
             created_by=f"hydrosph.preprocess {__version__}",
+            planes=planes,
+            inlets=inlets,
+            outlets=self.outlets,
         )
         return self.summary()
+
+    def _lj_r0(self, cfg) -> float:
+        r0 = cfg.get("lj_r0", 0.0)
+        return float(r0) if isinstance(r0, int | float) and r0 > 0 else self.dp
+
+    def _check_lj_gap(self, p: Particles, cfg: dict) -> None:
+        """Fluid at least LJ_MIN_GAP lj_r0 from every LJ wall particle and plane (a fluid
+        particle much closer is thrown off by the wall force at the first step)."""
+        r0 = self._lj_r0(cfg)
+        gap = LJ_MIN_GAP * r0
+        fluid = p.position[p.kind == 0]
+        if not len(fluid):
+            return
+        for q in self.lj_planes:
+            d = (fluid - q.point) @ q.normal
+            if np.any(d < gap):
+                i = int(np.argmin(d))
+                raise PreprocessError(
+                    f"{np.count_nonzero(d < gap)} fluid particle(s) start closer than "
+                    f"{LJ_MIN_GAP:g} lj_r0 = {gap:.4g} m to the plane (nearest at "
+                    f"{fmt(fluid[i])}, d = {d[i]:.4g} m{', behind it' if d[i] <= 0 else ''});"
+                    f" put the plane lj_r0 - dp/2 = {r0 - 0.5 * self.dp:.4g} m outside the "
+                    "wall the fluid fills up to, or unfill the fluid there",
+                    q.name,
+                )
+        lj = p.kind == 2
+        if not np.any(lj):
+            return
+        tree = cKDTree(p.position[lj])
+        d, j = tree.query(fluid, k=1, distance_upper_bound=gap, workers=-1)
+        bad = np.isfinite(d)
+        if np.any(bad):
+            k = int(np.nonzero(bad)[0][np.argmin(d[bad])])
+            src = p.source[lj][j[k]]
+            name = self.operations[src].geom.name
+            raise PreprocessError(
+                f"{np.count_nonzero(bad)} fluid particle(s) start closer than {LJ_MIN_GAP:g} "
+                f"lj_r0 = {gap:.4g} m to its Lennard-Jones wall particles (nearest "
+                f"{d[k]:.4g} m, fluid at {fmt(fluid[k])}); remove that fluid with "
+                f"scene.unfill(<geometry>, distance=...) (a Box wall's particles lie "
+                f"min(dp/2, thickness/2) inside it: distance {LJ_MIN_GAP:g} lj_r0 minus that)",
+                name,
+            )
+
+    def _resolve_inlets(self, p: Particles):
+        """/inlets rows from the recorded inlets: discharges become velocities
+        u = Q / A; the generation half must hold fluid spanning its length."""
+        out, notes = [], []
+        fluid = p.position[p.kind == 0]
+        dim, dp = self.dimension, self.dp
+        axes = [0, 2] if dim == 2 else [0, 1, 2]
+        for spec in self.inlets:
+            row = case_file.Inlet(
+                spec.name, spec.box_min, spec.box_max, spec.direction, spec.imposed, None
+            )
+            ax = row.axis()
+            glo, ghi = row.generation_half()
+            m = np.ones(len(fluid), dtype=bool)
+            for a in axes:
+                m &= (fluid[:, a] >= glo[a]) & (fluid[:, a] <= ghi[a])
+            ngen = int(np.count_nonzero(m))
+            if ngen == 0:
+                raise PreprocessError(
+                    f"the generation half {fmt(glo)} .. {fmt(ghi)} of the inlet holds no "
+                    "fluid; it must start filled up to the water level (fill it: the "
+                    "scene's fill must cover the upstream half of the zone)",
+                    spec.name,
+                )
+            xs = fluid[m, ax]
+            if xs.min() > glo[ax] + dp or xs.max() < ghi[ax] - dp:
+                raise PreprocessError(
+                    f"the fluid in the generation half spans {'xyz'[ax]} = {xs.min():.4g} .. "
+                    f"{xs.max():.4g} m, not the half {glo[ax]:.4g} .. {ghi[ax]:.4g} m (within "
+                    "dp): fill the whole half",
+                    spec.name,
+                )
+            half = 0.5 * (spec.box_max[ax] - spec.box_min[ax])
+            if spec.velocity_table is not None:
+                row.table = np.asarray(spec.velocity_table, dtype=float)
+            else:
+                q = spec.discharge_table
+                unit = "m^3/s" if dim == 3 else "m^2/s"
+                area_u = "m^2" if dim == 3 else "m"
+                if spec.wetted_area is not None:
+                    area = spec.wetted_area
+                    how = f"A = {area:.6g} {area_u} (given)"
+                else:
+                    area = ngen * dp**dim / half
+                    how = (
+                        f"A = {area:.6g} {area_u}, the fluid of the generation half: {ngen} "
+                        f"particles x dp^{dim} / (L/2 = {half:.6g} m)"
+                    )
+                u = q[:, 1] / area
+                row.table = np.column_stack([q[:, 0], u[:, None] * spec.direction[None, :]])
+                law = (
+                    f"Q = {q[0, 1]:.6g} {unit} -> u = {u[0]:.6g} m/s"
+                    if len(q) == 1
+                    else f"Q(t) table of {len(q)} rows, Q max {q[:, 1].max():.6g} {unit} -> "
+                    f"u max {u.max():.6g} m/s"
+                )
+                notes.append(
+                    f"inlet {spec.name!r}: u = Q / A along {fmt(spec.direction)}, {how}; {law}"
+                )
+            out.append(row)
+        return out, notes
+
+    #: Set by write_case for the summary's capacity (t_end and the resolved inlets).
+    _t_end_case = None
+    _inlets_case = None
 
 
 __all__ = ["Particles", "Scene"]

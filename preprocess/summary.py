@@ -46,10 +46,18 @@ class Summary:
     build_seconds: float = 0.0
     probes: dict = field(default_factory=dict)
     declared_unsupported: list[str] = field(default_factory=list)
+    lj_boundary: int = 0  # kind-2 Lennard-Jones wall particles
+    planes: list[str] = field(default_factory=list)
+    inlets: list[str] = field(default_factory=list)
+    outlets: list[str] = field(default_factory=list)
+    #: Particles the solver allocates (the memory estimate's count): /config capacity if
+    #: given, else the solver's derivation from the inflow, else the initial count.
+    capacity: int = 0
+    capacity_note: str = ""
 
     @property
     def total(self) -> int:
-        return self.fluid + self.boundary
+        return self.fluid + self.boundary + self.lj_boundary
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -61,7 +69,8 @@ class Summary:
             f"scene {self.dimension}D, dp = {self.dp:g} m, domain "
             f"{tuple(float(v) for v in self.domain_min)} .. "
             f"{tuple(float(v) for v in self.domain_max)} m",
-            f"particles: {self.total:,} = fluid {self.fluid:,} + boundary {self.boundary:,}",
+            f"particles: {self.total:,} = fluid {self.fluid:,} + boundary {self.boundary:,}"
+            + (f" + LJ wall {self.lj_boundary:,}" if self.lj_boundary else ""),
         ]
         for g, n in sorted(self.groups.items()):
             lines.append(f"  boundary group {g}: {n:,}")
@@ -81,11 +90,19 @@ class Summary:
         for kind, names in self.probes.items():
             if names:
                 lines.append(f"{kind}: {', '.join(names)}")
+        for kind, names in (("LJ planes", self.planes), ("inlets", self.inlets)):
+            if names:
+                lines.append(f"{kind}: {', '.join(names)}")
+        if self.outlets:
+            lines.append(f"outlets: {', '.join(self.outlets)}")
         if self.declared_unsupported:
             lines.append("not writable to a schema-1 case: " + ", ".join(self.declared_unsupported))
+        cap = ""
+        if self.capacity and self.capacity != self.total:
+            cap = f" for a capacity of {self.capacity:,} particles ({self.capacity_note})"
         lines.append(
             f"estimated GPU memory: {self.estimated_gpu_bytes / 2**30:.2f} GiB "
-            f"({BYTES_PER_PARTICLE} B/particle, the solver's estimate)"
+            f"({BYTES_PER_PARTICLE} B/particle, the solver's estimate){cap}"
         )
         lines.append(f"built in {self.build_seconds:.1f} s")
         return "\n".join(lines)

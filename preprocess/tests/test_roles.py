@@ -1,5 +1,6 @@
-"""Bodies (mass properties), LJ planes, inlets/outlets, sections: recorded, and refused
-by write_case because case schema 1 cannot carry them."""
+"""Bodies (mass properties): recorded, and refused by write_case because case schema 1
+reserves /bodies. (LJ planes, inlets, outlets and sections are written: see
+test_open_boundaries.py.)"""
 
 import numpy as np
 import pytest
@@ -31,25 +32,12 @@ def test_box_given_mass():
     )
 
 
-@pytest.mark.parametrize(
-    "add, what",
-    [
-        (
-            lambda s: s.body(Box((0, 0, 0), (0.2, 0.2, 0.2), name="ship"), density=500.0),
-            "floating body 'ship' is not supported by the v1 solver yet",
-        ),
-        (lambda s: s.lj_plane("side", (0, 0, 0), (0, 1, 0)), "Lennard-Jones plane 'side'"),
-        (lambda s: s.inlet("in", Box((0, 0, 0), (0.1, 1, 1)), (0.1, 0, 0)), "inlet 'in'"),
-        (lambda s: s.outlet("out", Box((0.9, 0, 0), (1, 1, 1))), "outlet 'out'"),
-        (lambda s: s.section("Q1", (0.5, 0.5, 0.5), (1, 0, 0), (1, 1)), "flow-rate section 'Q1'"),
-    ],
-)
-def test_write_case_refuses_what_schema_1_cannot_hold(tmp_path, physics, add, what):
+def test_write_case_refuses_bodies(tmp_path, physics):
     s = Scene(3, 0.05, ((-0.2, -0.2, -0.2), (1.2, 1.2, 1.2)))
     s.boundary(Box((0, 0, 0), (1, 1, 1)), layers=3)
     s.fill(Box((0, 0, 0), (0.5, 1, 0.5)))
-    add(s)
+    s.body(Box((0, 0, 0), (0.2, 0.2, 0.2), name="ship"), density=500.0)
     assert "not writable to a schema-1 case" in str(s.summary())
-    with pytest.raises(PreprocessError, match=what):
+    with pytest.raises(PreprocessError, match="floating body 'ship' is not supported"):
         s.write_case(tmp_path / "case.h5", physics)
     assert not (tmp_path / "case.h5").exists()
