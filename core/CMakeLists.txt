@@ -50,6 +50,7 @@ add_library(hydrosph_core STATIC
   src/io/results_writer.cpp
   src/io/sha256.cpp
   src/solver/solver_common.cpp
+  src/solver/open_boundary_setup.cpp
   src/solver/solver_cpu.cpp
   src/solver/runner.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)

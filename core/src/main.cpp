@@ -55,8 +55,9 @@ int main(int argc, char** argv) {
         return 0;
       } else if (a == "--features") {
         // Optional features this build provides (workflows check a study's needs against
-        // it). Not yet: inlets outlets moving_bodies mpi.
-        std::printf("lj_planes lj_boundary_particles sps_turbulence%s\n", cuda_available() ? " cuda" : "");
+        // it). Not yet: moving_bodies mpi.
+        std::printf("lj_planes lj_boundary_particles sps_turbulence inlets outlets flow_sections%s\n",
+                    cuda_available() ? " cuda" : "");
         return 0;
       } else if (a == "--version") {
         std::printf("hydrosph-solve %s\n", code_version().c_str());

@@ -91,10 +91,12 @@ def write_case(
     group=None,
     lj=None,
     planes=None,
+    groups=None,
 ):
     """Writes case.h5. rho_fluid: per-fluid-particle densities (default rho0).
     lj: positions of Lennard-Jones boundary particles (kind 2), after the boundary rows.
-    planes: {"name": [...], "point": P x 3, "normal": P x 3} for /planes."""
+    planes: {"name": [...], "point": P x 3, "normal": P x 3} for /planes.
+    groups: {"inlets": {dataset: values}, "outlets": {...}}: more top-level groups."""
     dim = config["dimension"]
     rho0 = config["rho0"]
     dp = config["dp"]
@@ -111,9 +113,7 @@ def write_case(
     v = np.zeros((n, 3))
     if vel is not None:
         v[:nf] = vel
-    kind = np.concatenate(
-        [np.zeros(nf, np.uint8), np.ones(nb, np.uint8), np.full(nl, 2, np.uint8)]
-    )
+    kind = np.concatenate([np.zeros(nf, np.uint8), np.ones(nb, np.uint8), np.full(nl, 2, np.uint8)])
     grp = np.zeros(n, np.int32) if group is None else group
     with h5py.File(path, "w") as f:
         f.attrs["schema"] = "hydrosph-case"
@@ -134,6 +134,13 @@ def write_case(
             g["name"] = np.array(planes["name"], dtype=h5py.string_dtype())
             g["point"] = np.asarray(planes["point"], np.float64)
             g["normal"] = np.asarray(planes["normal"], np.float64)
+        for gname, items in (groups or {}).items():
+            g = f.create_group(gname)
+            for k, val in items.items():
+                if k == "name":
+                    g[k] = np.array(val, dtype=h5py.string_dtype())
+                else:
+                    g[k] = np.asarray(val)
         for kind_name, items in (probes or {}).items():
             g = f.create_group(f"probes/{kind_name}")
             for k, val in items.items():

@@ -34,7 +34,11 @@ def hydrostatic_tank(path, dim=2, dp=0.02, H=0.4, L=0.4, W=0.2, t_end=1.0, **kw)
             "name": ["bed", "mid"],
             "position": [[L / 2, hi[1] / 2, 2 * dp], [L / 2, hi[1] / 2, H / 2]],
         },
-        "gauges": {"name": ["centre"], "position": [[L / 2, hi[1] / 2, 0.0]], "z_max": [H + 6 * dp]},
+        "gauges": {
+            "name": ["centre"],
+            "position": [[L / 2, hi[1] / 2, 0.0]],
+            "z_max": [H + 6 * dp],
+        },
     }
     # The bed (boundary particles below z = 0) is group 1: its force probe measures the
     # mean bed pressure; side walls are group 2.
@@ -84,7 +88,9 @@ def poiseuille_2d(path, d=0.1, dp=None, nu=0.01, u_max=0.01, t_end=2.0, hfac=1.5
     dp = dp or d / 20
     Lx = 20 * dp  # a whole number of spacings, so the lattice is periodic; several cells of 2h
     fluid = lattice([0, 0, 0], [Lx, 0, d], dp, 2)
-    walls = box_walls([0, 0, 0], [Lx, 0, d], dp, 3, 2, open_top=False, periodic=(True, False, False))
+    walls = box_walls(
+        [0, 0, 0], [Lx, 0, d], dp, 3, 2, open_top=False, periodic=(True, False, False)
+    )
     gx = 8 * nu * u_max / d**2
     cfg = default_config(
         2,
@@ -114,3 +120,66 @@ def _set_density(path, rho):
 
     with h5py.File(path, "a") as f:
         f["particles/density"][...] = rho
+
+
+def inlet_channel_2d(path, dp=0.01, H=0.1, u=0.2, L=0.8, t_end=2.0, capacity=None, **kw):
+    """A flat 2D channel fed by a pseudo-inlet (report 3.6.4) and ending in a free fall into
+    a pseudo-outlet, the fish pass's inflow and outflow in miniature.
+
+    Water H deep over a DBC bed 0 < x < L, open upstream of x = 0 (docs/formats.md: nothing
+    may lie within 2h upstream of the generation half, whose particles move rigidly); the inlet zone
+    0 < x < 8 dp (4 dp generating, 4 dp fading: each half at least 2h = 2.6 dp) imposes
+    u along x and zero vertical velocity; beyond the bed's end the water falls into the
+    outlet box below the bed level. Returns (cfg, zone) with the inlet's box."""
+    fluid = lattice([0, 0, 0], [L, 0, H], dp, 2)
+    pad = 3 * dp
+    walls = lattice([-pad, 0, -pad], [L, 0, 0], dp, 2)
+    c0 = kw.pop("c0", 20 * np.sqrt(G * H))
+    dom_lo, dom_hi = [-0.05, 0.0, -0.55], [L + 0.5, 0.0, 0.3]
+    cfg = default_config(
+        2,
+        dp,
+        c0=c0,
+        t_end=t_end,
+        alpha=kw.pop("alpha", 0.05),
+        integrator="symplectic",
+        cfl=0.2,
+        domain_min=dom_lo,
+        domain_max=dom_hi,
+        probe_interval=kw.pop("probe_interval", 0.02),
+        output_interval=kw.pop("output_interval", 0.1),
+        **kw,
+    )
+    if capacity is not None:
+        cfg["capacity"] = capacity
+    zone = {"box_min": [0.0, 0.0, 0.0], "box_max": [8 * dp, 0.0, H + dp]}
+    groups = {
+        "inlets": {
+            "name": ["upstream"],
+            "box_min": [zone["box_min"]],
+            "box_max": [zone["box_max"]],
+            "direction": [[1.0, 0.0, 0.0]],
+            "imposed": np.array([[1, 0, 1]], np.int8),
+            "table_rows": np.array([1], np.int64),
+            "table": [[0.0, u, 0.0, 0.0]],
+        },
+        "outlets": {
+            "name": ["fall"],
+            "box_min": [[L + 0.01, 0.0, -0.5]],
+            "box_max": [[L + 0.49, 0.0, -0.08]],
+        },
+    }
+    probes = {
+        "sections": {
+            "name": ["mid_channel"],
+            "origin": [[L / 2, 0.0, 0.0]],
+            "edge_u": [[0.0, 0.0, 2 * H]],
+            "edge_v": [[0.0, 1.0, 0.0]],
+            "normal": [[1.0, 0.0, 0.0]],
+        }
+    }
+    zb = np.minimum(walls[:, 2], H)
+    rho = np.concatenate([hydrostatic_rho(fluid[:, 2], H, c0=c0), hydrostatic_rho(zb, H, c0=c0)])
+    write_case(path, fluid, walls, cfg, rho_fluid=rho[: len(fluid)], probes=probes, groups=groups)
+    _set_density(path, rho)
+    return cfg, zone

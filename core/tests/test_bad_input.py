@@ -64,7 +64,7 @@ def _edit(case, fn):
             lambda f: f["config"].attrs.__setitem__("wall_velocity", "adami2012"),
             ["'wall_velocity'", "laminar"],
         ),
-        (lambda f: f.create_group("inlets"), ["/inlets", "not supported"]),
+        (lambda f: f.create_group("bodies"), ["/bodies", "not supported"]),
         (lambda f: _planes(f, (1, 0, 0), strength=False), ["'lj_strength'", "/planes"]),
         (
             lambda f: f["particles/kind"].__setitem__(0, 2),
@@ -183,3 +183,133 @@ def test_memory_estimate_is_checked_before_allocating(solver, tmp_path):
     assert r.returncode == 4, r.stderr
     assert "the case needs about" in r.stderr and "MiB" in r.stderr
     assert not (tmp_path / "out" / "results.h5").exists()
+
+
+# ---------------------------------------------------------------- inlets, outlets, sections
+# A valid inlet in the dam break's column: flow downwards (-z), so its upstream face is
+# the free surface (open) and its generation half (the upper one) holds water.
+_INLET = {
+    "name": ["drop"],
+    "box_min": [[0.02, 0.0, 0.10]],
+    "box_max": [[0.12, 0.0, 0.29]],
+    "direction": [[0.0, 0.0, -1.0]],
+    "imposed": np.array([[1, 0, 1]], np.int8),
+    "table_rows": np.array([2], np.int64),
+    "table": [[0.0, 0.0, 0.0, 0.0], [0.1, 0.0, 0.0, -0.5]],
+}
+_OUTLET = {"name": ["drain"], "box_min": [[0.3, 0.0, 0.0]], "box_max": [[0.5, 0.0, 0.1]]}
+_SECTION = {
+    "name": ["across"],
+    "origin": [[0.2, 0.0, 0.0]],
+    "edge_u": [[0.0, 0.0, 0.3]],
+    "edge_v": [[0.0, 1.0, 0.0]],
+    "normal": [[1.0, 0.0, 0.0]],
+}
+
+
+def _zones(f, inlet=None, outlet=None, section=None):
+    for gname, base, over in (
+        ("inlets", _INLET, inlet),
+        ("outlets", _OUTLET, outlet),
+        ("probes/sections", _SECTION, section),
+    ):
+        g = f.create_group(gname)
+        for k, v in {**base, **(over or {})}.items():
+            g[k] = np.array(v, dtype=h5py.string_dtype()) if k == "name" else np.asarray(v)
+
+
+def test_valid_zones_are_accepted(solver, tmp_path):
+    case = _case(tmp_path)
+    _edit(case, _zones)
+    r = run_solver(case, "--check")
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize(
+    "zones,needles",
+    [
+        (
+            dict(inlet={"direction": [[0.0, 0.0, -0.5]]}),
+            ["/inlets/direction", "'drop'", "(0, 0, +-1)"],
+        ),
+        (
+            dict(inlet={"direction": [[0.0, 1.0, 0.0]]}),
+            ["/inlets/direction", "without a y component"],
+        ),
+        (
+            dict(inlet={"box_min": [[0.02, 0.0, 0.25]]}),
+            ["/inlets/box_min, box_max", "kernel support 2h"],
+        ),
+        (
+            dict(inlet={"table": [[0.1, 0.0, 0.0, 0.0], [0.1, 0.0, 0.0, -0.5]]}),
+            ["/inlets/table", "'drop' row 1", "increase strictly"],
+        ),
+        (
+            dict(inlet={"table": [[0.0, 0.0, 0.0, 0.0], [0.1, 0.0, 0.0, 0.5]]}),
+            ["/inlets/table", "against"],
+        ),
+        (dict(inlet={"table_rows": np.array([3], np.int64)}), ["/inlets/table", "shape 3 x 4"]),
+        (
+            dict(inlet={"imposed": np.array([[2, 0, 1]], np.int8)}),
+            ["/inlets/imposed", "0 (free) or 1"],
+        ),
+        (
+            dict(inlet={"box_max": [[0.12, 0.0, 9.0]]}),
+            ["/inlets/box_min, box_max", "not inside the domain"],
+        ),
+        (
+            dict(inlet={"box_min": [[0.3, 0.0, 0.4]], "box_max": [[0.4, 0.0, 0.55]]}),
+            ["/inlets", "'drop'", "no fluid particle in the generation half"],
+        ),
+        (
+            dict(
+                inlet={
+                    "direction": [[1.0, 0.0, 0.0]],
+                    "table": [[0.0, 0.0, 0.0, 0.0], [0.1, 0.5, 0.0, 0.0]],
+                }
+            ),
+            ["/inlets/box_min, box_max", "boundary particle", "upstream of the generation half"],
+        ),
+        (
+            dict(outlet={"box_min": [[0.1, 0.0, 0.0]], "box_max": [[0.5, 0.0, 0.2]]}),
+            ["zones 'drop' and 'drain' overlap"],
+        ),
+        (dict(outlet={"name": ["drop"]}), ["/outlets/name", "duplicate name 'drop'"]),
+        (
+            dict(section={"normal": [[0.0, 0.0, 1.0]]}),
+            ["/probes/sections/normal", "'across'", "perpendicular"],
+        ),
+        (dict(section={"normal": [[2.0, 0.0, 0.0]]}), ["/probes/sections/normal", "unit vector"]),
+        (
+            dict(section={"edge_u": [[0.0, 0.0, 0.3]] * 2}),
+            ["/probes/sections/edge_u", "shape 1 x 3"],
+        ),
+    ],
+    ids=[
+        "inlet-direction-not-unit",
+        "inlet-direction-y-in-2d",
+        "inlet-too-short",
+        "inlet-table-time",
+        "inlet-velocity-backwards",
+        "inlet-table-rows",
+        "inlet-imposed-mask",
+        "inlet-outside-domain",
+        "inlet-generation-half-dry",
+        "inlet-wall-upstream",
+        "zones-overlap",
+        "zone-names-shared",
+        "section-normal-in-plane",
+        "section-normal-not-unit",
+        "section-shape",
+    ],
+)
+def test_bad_zones_are_refused(solver, tmp_path, zones, needles):
+    case = _case(tmp_path)
+    _edit(case, lambda f: _zones(f, **zones))
+    _expect_refusal(tmp_path, case, *needles)
+
+
+def test_capacity_below_the_particle_count_is_refused(solver, tmp_path):
+    case = _case(tmp_path)
+    _edit(case, lambda f: (_zones(f), f["config"].attrs.__setitem__("capacity", 10)))
+    _expect_refusal(tmp_path, case, "/config attribute 'capacity'", "expected at least")

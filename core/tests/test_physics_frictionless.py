@@ -14,7 +14,13 @@ def test_no_viscous_walls_give_plug_flow(solver, tmp_path):
     case = tmp_path / "case.h5"
     t_end = 0.25
     cfg, gx = poiseuille_2d(
-        case, d=d, nu=nu, u_max=0.01, t_end=t_end, boundary_friction="no_viscous", wall_velocity="zero"
+        case,
+        d=d,
+        nu=nu,
+        u_max=0.01,
+        t_end=t_end,
+        boundary_friction="no_viscous",
+        wall_velocity="zero",
     )
     r = run_solver(case, "-o", str(tmp_path / "results.h5"))
     assert r.returncode == 0, r.stderr

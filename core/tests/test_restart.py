@@ -15,7 +15,12 @@ def _final(results):
         order = np.argsort(last["id"][:])
         out = {k: last[k][:][order] for k in ("position", "velocity", "density")}
         out["time"] = last.attrs["time"]
-        for k in ("probes/time", "diagnostics/kinetic_energy", "diagnostics/dt", "diagnostics/step"):
+        for k in (
+            "probes/time",
+            "diagnostics/kinetic_energy",
+            "diagnostics/dt",
+            "diagnostics/step",
+        ):
             out[k] = f[k][:]
     return out
 
@@ -47,6 +52,8 @@ def test_restart_refuses_another_case(solver, tmp_path):
     assert run_solver(case, "-o", str(tmp_path / "results.h5")).returncode == 0
     other = tmp_path / "other.h5"
     dam_break_2d(other, dp=0.146 / 10, t_end=0.03)
-    r = run_solver(other, "-o", str(tmp_path / "o.h5"), "--restart", str(tmp_path / "checkpoint.h5"))
+    r = run_solver(
+        other, "-o", str(tmp_path / "o.h5"), "--restart", str(tmp_path / "checkpoint.h5")
+    )
     assert r.returncode == 2
     assert "written for another case" in r.stderr

@@ -45,6 +45,9 @@ struct CaseConfig {
   // Lennard-Jones repulsive walls (planes and kind-2 particles), Monaghan 1994 eq. 4.7:
   // strength D (m^2/s^2, 0 = not given), cut-off r0 (m, 0 = dp), exponents p1 > p2.
   double lj_strength = 0, lj_r0 = 0, lj_p1 = 12, lj_p2 = 4;
+  // Most particles the run may hold (inlets spawn); 0 = derived from the inflow volume
+  // (derived_capacity in solver_common.cpp, docs/formats.md "Particle capacity").
+  long long capacity = 0;
   std::string title, created_by, derivation;
 };
 
@@ -67,9 +70,37 @@ struct CaseProbes {
   std::vector<std::string> force_names;
   std::vector<int32_t> force_group;   // F
   std::vector<double> force_center;   // 3F
+  // Flow-rate sections: rectangles origin + s edge_u + t edge_v (s, t in [0, 1]); in 2D
+  // the segment origin + s edge_u. The normal gives the positive direction.
+  std::vector<std::string> section_names;
+  std::vector<double> section_origin, section_edge_u, section_edge_v, section_normal;  // 3S each
   size_t gauges() const { return gauge_names.size(); }
   size_t points() const { return point_names.size(); }
   size_t forces() const { return force_names.size(); }
+  size_t sections() const { return section_names.size(); }
+};
+
+// Pseudo-inlets of report section 3.6.4 (/inlets): a box cut across its flow direction
+// into a generation half and a fade half; the velocity law is a table (t, ux, uy, uz).
+struct CaseInlets {
+  std::vector<std::string> names;
+  std::vector<double> box_min, box_max, direction;  // 3I each
+  std::vector<int> imposed;                          // 3I: 1 imposed, 0 free
+  std::vector<long long> table_rows;                 // I
+  std::vector<double> table;                         // 4K: t, ux, uy, uz
+  size_t size() const { return names.size(); }
+  size_t first_row(size_t k) const {
+    size_t r = 0;
+    for (size_t q = 0; q < k; ++q) r += size_t(table_rows[q]);
+    return r;
+  }
+};
+
+// Pseudo-outlets (/outlets): boxes that delete the fluid particles entering them.
+struct CaseOutlets {
+  std::vector<std::string> names;
+  std::vector<double> box_min, box_max;  // 3O each
+  size_t size() const { return names.size(); }
 };
 
 // Infinite frictionless Lennard-Jones planes (/planes): a point on each and its unit
@@ -86,6 +117,8 @@ struct Case {
   CaseParticles particles;
   CaseProbes probes;
   CasePlanes planes;
+  CaseInlets inlets;
+  CaseOutlets outlets;
   std::string path;    // as given on the command line
   std::string sha256;  // of the file; "" for cases built in memory
 };
@@ -100,6 +133,11 @@ struct BlowUpError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// An inlet needs more particles than the capacity: stops like a blow-up (exit 3).
+struct CapacityError : BlowUpError {
+  using BlowUpError::BlowUpError;
+};
+
 // Not enough device memory, no device, a device call failed. Exit code 4.
 struct ResourceError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -109,6 +147,10 @@ struct ResourceError : std::runtime_error {
 // docs/formats.md that do not depend on the file layout (ranges, combinations).
 // Throws InputError naming `where` and the field.
 void validate_case(const Case& c, const std::string& where);
+
+// The particle capacity of a run: /config capacity, or N0 plus 1.1 x the inflow volume
+// over dp^D (docs/formats.md "Particle capacity").
+size_t derived_capacity(const Case& c);
 
 // Reads and validates case.h5 (core/src/io/case_reader.cpp).
 Case read_case(const std::string& path);

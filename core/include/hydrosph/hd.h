@@ -80,4 +80,14 @@ HYDROSPH_HD void raise_flag(uint32_t* flag, uint32_t code) {
 #endif
 }
 
+// Adds to a shared counter from any thread (the number of particles an outlet deleted in
+// a step): integer atomics, so the total does not depend on the order.
+HYDROSPH_HD void atomic_add_counter(uint32_t* counter, uint32_t v) {
+#if defined(__CUDA_ARCH__)
+  atomicAdd(counter, v);
+#else
+  __atomic_fetch_add(counter, v, __ATOMIC_RELAXED);
+#endif
+}
+
 }  // namespace hydrosph

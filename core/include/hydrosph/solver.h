@@ -32,6 +32,9 @@ struct ProbeSample {
   std::vector<double> point_pressure;  // P
   std::vector<double> force;           // 3F
   std::vector<double> torque;          // 3F
+  long long spawned = 0, deleted = 0;  // by inlets / outlets since t = 0
+  std::vector<double> section_volume;  // S + I: sections, then the inlets' downstream faces
+  std::vector<double> inlet_velocity;  // 3I: imposed u(t)
 };
 
 // Scalars that with HostState make the exact restart state.
@@ -39,6 +42,8 @@ struct SolverClock {
   double time = 0;
   long long step = 0;
   double dt_next = 0;  // predictor-corrector: dt chosen for the next step (0 = not yet)
+  long long spawned = 0, deleted = 0;  // inlets / outlets since t = 0; next id = N0 + spawned
+  std::vector<double> section_volume;  // volume through each section since t = 0
 };
 
 class Solver {
@@ -55,7 +60,7 @@ class Solver {
   // Non-zero after a stage produced a non-finite value or a particle left the domain.
   virtual unsigned error_flags() = 0;
   virtual double last_dt() const = 0;
-  virtual long long force_evaluations() const = 0;
+  virtual size_t particles() const = 0;  // live particles now
   virtual size_t peak_bytes() const = 0;
   virtual size_t bytes_per_particle() const = 0;
   virtual std::string backend() const = 0;
@@ -89,6 +94,7 @@ struct RunOptions {
 
 struct RunSummary {
   long long steps = 0, particles = 0, force_evaluations = 0;
+  double particle_steps = 0;  // sum over steps of the particle count (it varies with inlets)
   double sim_time = 0, wall_time = 0;
   double step_wall_time = 0;  // inside Solver::step only: no I/O, no set-up
   size_t peak_bytes = 0;

@@ -22,6 +22,11 @@ struct CpuBackend {
     std::vector<uint32_t> counts;
   };
 
+  // Below this many items a loop runs on one thread: the fork/join of a parallel region
+  // costs more than the work, and far more on a machine whose cores are busy (OpenMP
+  // barriers then wait for descheduled threads). Results do not depend on it.
+  static constexpr long long kParallelFrom = 2048;
+
   static void* allocate(size_t bytes) {
     void* p = std::aligned_alloc(64, ((bytes + 63) / 64) * 64 + 64);
     if (!p) throw ResourceError("host allocation of " + std::to_string(bytes) + " bytes failed");
@@ -38,7 +43,7 @@ struct CpuBackend {
   static void for_each(uint32_t n, const F& f) {
     // Static schedule: each thread gets a fixed block of the cell-sorted particles, so a
     // thread's neighbours are mostly its own (cache locality) and runs are repeatable.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelFrom)
     for (long long i = 0; i < (long long)n; ++i) f(uint32_t(i));
   }
 
@@ -58,13 +63,24 @@ struct CpuBackend {
     std::swap(vals, vals_alt);
   }
 
+  // Exclusive prefix sum of 0/1 flags (spawn slots of the inlets); the total goes to
+  // *total. Sequential: it runs only for cases with inlets, once per step, O(N) adds.
+  static void exclusive_scan(const uint32_t* in, uint32_t* out, uint32_t n, uint32_t* total, Workspace&) {
+    uint32_t run = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+      out[i] = run;
+      run += in[i];
+    }
+    *total = run;
+  }
+
   // Deterministic sum: fixed blocks summed in order, then the block sums in order.
   template <class F>
   static double sum(uint32_t n, const F& f) {
     const int nb = 64;
     double part[nb] = {0};
     const uint32_t chunk = (n + nb - 1) / nb;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n >= kParallelFrom)
     for (int b = 0; b < nb; ++b) {
       double s = 0;
       const uint32_t lo = uint32_t(b) * chunk, hi = std::min<uint32_t>(n, lo + chunk);
@@ -81,7 +97,7 @@ struct CpuBackend {
   static float max(uint32_t n, const F& f) {
     float m = 0.f;
     bool nan = false;
-#pragma omp parallel for reduction(max : m) reduction(|| : nan) schedule(static)
+#pragma omp parallel for reduction(max : m) reduction(|| : nan) schedule(static) if (n >= kParallelFrom)
     for (long long i = 0; i < (long long)n; ++i) {
       const float v = f(uint32_t(i));
       if (v != v) nan = true;
@@ -93,7 +109,7 @@ struct CpuBackend {
   static float2v max2(const float2v* a, uint32_t n, Workspace&) {
     float mx = 0.f, my = 0.f;
     bool nan = false;
-#pragma omp parallel for reduction(max : mx, my) reduction(|| : nan) schedule(static)
+#pragma omp parallel for reduction(max : mx, my) reduction(|| : nan) schedule(static) if (n >= kParallelFrom)
     for (long long i = 0; i < (long long)n; ++i) {
       const float2v v = a[i];
       if (v.x != v.x || v.y != v.y) nan = true;

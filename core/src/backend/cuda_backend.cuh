@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
 #include <thrust/execution_policy.h>
 #include <thrust/functional.h>
 #include <thrust/iterator/counting_iterator.h>
@@ -46,6 +47,10 @@ __global__ void max2_kernel(const float2v* __restrict__ a, uint32_t n, unsigned*
   }
 }
 
+__global__ void scan_total_kernel(const uint32_t* in, const uint32_t* out, uint32_t n, uint32_t* total) {
+  *total = n ? out[n - 1] + in[n - 1] : 0u;
+}
+
 template <class F>
 struct AsDouble {
   F f;
@@ -74,8 +79,11 @@ struct CudaBackend {
     void* sort_tmp = nullptr;
     size_t sort_bytes = 0;
     unsigned* max_out = nullptr;
+    void* scan_tmp = nullptr;
+    size_t scan_bytes = 0;
     ~Workspace() {
       if (sort_tmp) cudaFree(sort_tmp);
+      if (scan_tmp) cudaFree(scan_tmp);
       if (max_out) cudaFree(max_out);
     }
   };
@@ -121,6 +129,21 @@ struct CudaBackend {
                "radix sort");
     std::swap(keys, keys_alt);
     std::swap(vals, vals_alt);
+  }
+
+  // Exclusive prefix sum of 0/1 flags (CUB, deterministic); the total is written to the
+  // device word *total, so the caller reads it with its other counters in one copy.
+  static void exclusive_scan(const uint32_t* in, uint32_t* out, uint32_t n, uint32_t* total, Workspace& ws) {
+    size_t need = 0;
+    cub::DeviceScan::ExclusiveSum(nullptr, need, in, out, n);
+    if (need > ws.scan_bytes) {
+      if (ws.scan_tmp) cudaFree(ws.scan_tmp);
+      cuda_check(cudaMalloc(&ws.scan_tmp, need), "scan workspace");
+      ws.scan_bytes = need;
+    }
+    if (n) cuda_check(cub::DeviceScan::ExclusiveSum(ws.scan_tmp, ws.scan_bytes, in, out, n), "prefix sum");
+    scan_total_kernel<<<1, 1>>>(in, out, n, total);
+    cuda_check(cudaGetLastError(), "scan total");
   }
 
   template <class F>

@@ -45,7 +45,7 @@ const std::set<std::string> kConfigAttrs = {
     "dt_force_factor", "dt_viscous_factor", "dt_fixed", "t_end", "output_interval",
     "probe_interval", "checkpoint_interval", "domain_min", "domain_max", "periodic",
     "rho_bounds", "max_speed", "derivation", "wall_velocity", "sps_smagorinsky", "sps_blin",
-    "lj_strength", "lj_r0", "lj_p1", "lj_p2"};
+    "lj_strength", "lj_r0", "lj_p1", "lj_p2", "capacity"};
 
 void read_config(const Reader& r, CaseConfig& c) {
   for (const auto& a : h5::attr_names(r.cfg))
@@ -118,6 +118,10 @@ void read_config(const Reader& r, CaseConfig& c) {
   c.lj_r0 = r.num("lj_r0", c.dp);
   c.lj_p1 = r.num("lj_p1", 12.0);
   c.lj_p2 = r.num("lj_p2", 4.0);
+  c.capacity = r.has("capacity") ? r.integer("capacity") : 0;
+  if (r.has("capacity") && c.capacity <= 0)
+    throw InputError(r.where("capacity") + ": expected a positive particle count, got " +
+                     std::to_string(c.capacity));
   if (r.has("derivation")) c.derivation = r.str("derivation");
 }
 
@@ -157,6 +161,16 @@ void read_particles(const std::string& file, hid_t f, CaseParticles& p) {
   }
 }
 
+// A float64 dataset of `rows` x `cols` (one row per named object).
+std::vector<double> read_rows(hid_t f, const std::string& path, const std::string& where, size_t rows,
+                              size_t cols) {
+  const auto s = h5::dataset_shape(f, path, where);
+  if (s.size() != 2 || s[0] != rows || s[1] != cols)
+    throw InputError(where + ": expected shape " + std::to_string(rows) + " x " + std::to_string(cols) +
+                     " (one row per name)");
+  return h5::read_doubles(f, path, where);
+}
+
 void read_probes(const std::string& file, hid_t f, CaseProbes& q) {
   const std::string w = file + ": /probes";
   if (h5::exists(f, "/probes/gauges")) {
@@ -180,6 +194,14 @@ void read_probes(const std::string& file, hid_t f, CaseProbes& q) {
       throw InputError(w + "/forces: expected group F and center F x 3 for F names");
     q.force_group.assign(g.begin(), g.end());
   }
+  if (h5::exists(f, "/probes/sections")) {
+    q.section_names = h5::read_strings(f, "/probes/sections/name", w + "/sections/name");
+    const size_t n = q.sections();
+    for (auto [ds, out] : {std::pair{"origin", &q.section_origin}, std::pair{"edge_u", &q.section_edge_u},
+                           std::pair{"edge_v", &q.section_edge_v}, std::pair{"normal", &q.section_normal}}) {
+      *out = read_rows(f, std::string("/probes/sections/") + ds, w + "/sections/" + ds, n, 3);
+    }
+  }
 }
 
 // /planes: P names, points and unit normals (the values are checked in validate_case).
@@ -196,6 +218,45 @@ void read_planes(const std::string& file, hid_t f, CasePlanes& pl) {
   }
   pl.point = h5::read_doubles(f, "/planes/point", w + "/point");
   pl.normal = h5::read_doubles(f, "/planes/normal", w + "/normal");
+}
+
+// /inlets (docs/formats.md): I rows of box, direction and imposed mask, and the velocity
+// laws as one contiguous ragged table (table_rows[k] consecutive rows per inlet).
+void read_inlets(const std::string& file, hid_t f, CaseInlets& in) {
+  const std::string w = file + ": /inlets";
+  in.names = h5::read_strings(f, "/inlets/name", w + "/name");
+  const size_t n = in.size();
+  in.box_min = read_rows(f, "/inlets/box_min", w + "/box_min", n, 3);
+  in.box_max = read_rows(f, "/inlets/box_max", w + "/box_max", n, 3);
+  in.direction = read_rows(f, "/inlets/direction", w + "/direction", n, 3);
+  if (h5::exists(f, "/inlets/imposed")) {
+    const auto s = h5::dataset_shape(f, "/inlets/imposed", w + "/imposed");
+    if (s.size() != 2 || s[0] != n || s[1] != 3)
+      throw InputError(w + "/imposed: expected shape " + std::to_string(n) + " x 3 (one row per name)");
+    const auto v = h5::read_ints(f, "/inlets/imposed", w + "/imposed");
+    in.imposed.assign(v.begin(), v.end());
+  } else {
+    in.imposed.assign(3 * n, 1);
+  }
+  in.table_rows = h5::read_ints(f, "/inlets/table_rows", w + "/table_rows");
+  if (in.table_rows.size() != n)
+    throw InputError(w + "/table_rows: expected " + std::to_string(n) + " entries (one per name)");
+  long long total = 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (in.table_rows[k] < 1)
+      throw InputError(w + "/table_rows: inlet '" + in.names[k] + "': expected at least 1 row, got " +
+                       std::to_string(in.table_rows[k]));
+    total += in.table_rows[k];
+  }
+  in.table = read_rows(f, "/inlets/table", w + "/table (sum of table_rows rows of t, ux, uy, uz)",
+                       size_t(total), 4);
+}
+
+void read_outlets(const std::string& file, hid_t f, CaseOutlets& out) {
+  const std::string w = file + ": /outlets";
+  out.names = h5::read_strings(f, "/outlets/name", w + "/name");
+  out.box_min = read_rows(f, "/outlets/box_min", w + "/box_min", out.size(), 3);
+  out.box_max = read_rows(f, "/outlets/box_max", w + "/box_max", out.size(), 3);
 }
 
 }  // namespace
@@ -216,11 +277,11 @@ Case read_case(const std::string& path) {
   if (h5::has_attr(root, "title")) c.config.title = h5::read_attr_string(root, "title", path + ": title");
   if (h5::has_attr(root, "created_by"))
     c.config.created_by = h5::read_attr_string(root, "created_by", path + ": created_by");
-  for (const char* g : {"/bodies", "/inlets", "/outlets", "/motions"})
+  for (const char* g : {"/bodies", "/motions"})
     if (h5::exists(root, g))
       throw InputError(path + ": group " + std::string(g) +
-                       ": not supported by this solver version (bodies, inlets, outlets and "
-                       "motions come with later versions)");
+                       ": not supported by this solver version (bodies and motions come with "
+                       "later versions)");
   if (!h5::exists(root, "/config")) throw InputError(path + ": /config: missing group (required)");
   {
     h5::Handle cfg = h5::open_group(root, "/config");
@@ -230,6 +291,8 @@ Case read_case(const std::string& path) {
   read_particles(path, root, c.particles);
   read_probes(path, root, c.probes);
   if (h5::exists(root, "/planes")) read_planes(path, root, c.planes);
+  if (h5::exists(root, "/inlets")) read_inlets(path, root, c.inlets);
+  if (h5::exists(root, "/outlets")) read_outlets(path, root, c.outlets);
   f.reset();
   validate_case(c, path);
   c.sha256 = sha256_file(path);

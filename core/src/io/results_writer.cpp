@@ -1,8 +1,11 @@
 #include "io/results_writer.h"
 
+#include <limits>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "hydrosph/eos.h"
@@ -56,7 +59,12 @@ void copy_config(hid_t file, const CaseConfig& c) {
   if (!c.derivation.empty()) h5::write_attr(id, "derivation", c.derivation);
 }
 
-void create_probe_layout(hid_t f, const CaseProbes& q) {
+// Volume units of a flux in 2D (per metre of width) and 3D.
+const char* volume_units(const Case& c) { return c.config.dimension == 2 ? "m2" : "m3"; }
+const char* discharge_units(const Case& c) { return c.config.dimension == 2 ? "m2/s" : "m3/s"; }
+
+void create_probe_layout(hid_t f, const Case& c) {
+  const CaseProbes& q = c.probes;
   h5::create_series(f, "/probes/time", H5T_NATIVE_DOUBLE, {}, "s", "time of the probe sample");
   const struct {
     const char* name;
@@ -70,6 +78,8 @@ void create_probe_layout(hid_t f, const CaseProbes& q) {
               {"kinetic_energy", H5T_NATIVE_DOUBLE, "J", "kinetic energy of the fluid"},
               {"total_mass", H5T_NATIVE_DOUBLE, "kg", "mass of the fluid"},
               {"max_density_error", H5T_NATIVE_DOUBLE, "1", "max |rho/rho0 - 1| over the fluid"},
+              {"spawned", H5T_NATIVE_LLONG, "1", "particles created by inlets since t = 0"},
+              {"deleted", H5T_NATIVE_LLONG, "1", "particles deleted by outlets since t = 0"},
               {"wall_time", H5T_NATIVE_DOUBLE, "s", "wall-clock time since the start of the run"}};
   for (const auto& d : diag) h5::create_series(f, std::string("/diagnostics/") + d.name, d.t, {}, d.units, d.ln);
   const hsize_t G = q.gauges(), P = q.points(), F = q.forces();
@@ -94,6 +104,22 @@ void create_probe_layout(hid_t f, const CaseProbes& q) {
                       "force of the fluid on the boundary group");
     h5::create_series(f, "/probes/forces/torque", H5T_NATIVE_DOUBLE, {F, 3}, "N m",
                       "torque of the fluid on the boundary group about its center");
+  }
+  const hsize_t S = q.sections(), I = c.inlets.size();
+  if (S) {
+    h5::write_strings(f, "/probes/sections/name", q.section_names);
+    h5::create_series(f, "/probes/sections/volume", H5T_NATIVE_DOUBLE, {S}, volume_units(c),
+                      "fluid volume through the section since t = 0, signed by its normal");
+    h5::create_series(f, "/probes/sections/discharge", H5T_NATIVE_DOUBLE, {S}, discharge_units(c),
+                      "volume through the section since the previous sample over the time since");
+  }
+  if (I) {
+    h5::write_strings(f, "/probes/inlets/name", c.inlets.names);
+    h5::create_series(f, "/probes/inlets/velocity", H5T_NATIVE_DOUBLE, {I, 3}, "m/s", "imposed velocity u(t)");
+    h5::create_series(f, "/probes/inlets/volume", H5T_NATIVE_DOUBLE, {I}, volume_units(c),
+                      "fluid volume through the inlet zone's downstream face since t = 0");
+    h5::create_series(f, "/probes/inlets/discharge", H5T_NATIVE_DOUBLE, {I}, discharge_units(c),
+                      "discharge through the inlet zone's downstream face since the previous sample");
   }
 }
 
@@ -120,7 +146,7 @@ ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const
   h5::write_attr(f, "status", std::string("running"));
   copy_config(f, c.config);
   h5::create_group(f, "/frames");
-  create_probe_layout(f, c.probes);
+  create_probe_layout(f, c);
 }
 
 ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, long long probe_rows,
@@ -137,9 +163,22 @@ ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, long 
   for (const char* d : {"/probes/time", "/diagnostics/time", "/diagnostics/step", "/diagnostics/dt",
                         "/diagnostics/n_particles", "/diagnostics/kinetic_energy",
                         "/diagnostics/total_mass", "/diagnostics/max_density_error",
-                        "/diagnostics/wall_time", "/probes/gauges/level", "/probes/points/velocity",
-                        "/probes/points/pressure", "/probes/forces/force", "/probes/forces/torque"})
+                        "/diagnostics/wall_time", "/diagnostics/spawned", "/diagnostics/deleted",
+                        "/probes/gauges/level", "/probes/points/velocity", "/probes/points/pressure",
+                        "/probes/forces/force", "/probes/forces/torque", "/probes/sections/volume",
+                        "/probes/sections/discharge", "/probes/inlets/velocity", "/probes/inlets/volume",
+                        "/probes/inlets/discharge"})
     if (h5::exists(f, d)) h5::truncate_rows(f, d, hsize_t(probe_rows));
+  // the last sample's volumes: the next discharge is taken over the interval since it
+  if (probe_rows > 0) {
+    prev_time_ = h5::read_doubles(f, "/probes/time", "/probes/time").back();
+    for (const char* d : {"/probes/sections/volume", "/probes/inlets/volume"}) {
+      if (!h5::exists(f, d)) continue;
+      const auto v = h5::read_doubles(f, d, d);
+      const size_t w = v.size() / size_t(probe_rows);
+      prev_volume_.insert(prev_volume_.end(), v.end() - long(w), v.end());
+    }
+  }
   // frames written after the checkpoint are dropped
   for (long long k = frames;; ++k) {
     char name[32];
@@ -200,6 +239,25 @@ void ResultsWriter::write_sample(const ProbeSample& p, double wall) {
   h5::append_row(f, "/diagnostics/total_mass", H5T_NATIVE_DOUBLE, &p.total_mass);
   h5::append_row(f, "/diagnostics/max_density_error", H5T_NATIVE_DOUBLE, &p.max_density_error);
   h5::append_row(f, "/diagnostics/wall_time", H5T_NATIVE_DOUBLE, &wall);
+  h5::append_row(f, "/diagnostics/spawned", H5T_NATIVE_LLONG, &p.spawned);
+  h5::append_row(f, "/diagnostics/deleted", H5T_NATIVE_LLONG, &p.deleted);
+  if (!p.section_volume.empty()) {
+    const size_t S = case_.probes.sections(), I = case_.inlets.size();
+    std::vector<double> q(S + I, std::numeric_limits<double>::quiet_NaN());
+    if (rows_ > 0 && prev_volume_.size() == q.size() && p.time > prev_time_)
+      for (size_t k = 0; k < q.size(); ++k) q[k] = (p.section_volume[k] - prev_volume_[k]) / (p.time - prev_time_);
+    if (S) {
+      h5::append_row(f, "/probes/sections/volume", H5T_NATIVE_DOUBLE, p.section_volume.data());
+      h5::append_row(f, "/probes/sections/discharge", H5T_NATIVE_DOUBLE, q.data());
+    }
+    if (I) {
+      h5::append_row(f, "/probes/inlets/velocity", H5T_NATIVE_DOUBLE, p.inlet_velocity.data());
+      h5::append_row(f, "/probes/inlets/volume", H5T_NATIVE_DOUBLE, p.section_volume.data() + S);
+      h5::append_row(f, "/probes/inlets/discharge", H5T_NATIVE_DOUBLE, q.data() + S);
+    }
+    prev_volume_ = p.section_volume;
+    prev_time_ = p.time;
+  }
   if (!p.gauge_level.empty()) h5::append_row(f, "/probes/gauges/level", H5T_NATIVE_DOUBLE, p.gauge_level.data());
   if (!p.point_pressure.empty()) {
     h5::append_row(f, "/probes/points/velocity", H5T_NATIVE_DOUBLE, p.point_velocity.data());
@@ -256,8 +314,9 @@ void ResultsWriter::finish(const RunSummary& r) {
   h5::write_attr(f, "wall_time", r.wall_time);
   // Rates over the time spent stepping (set-up, output and probes' host work excluded).
   const double tw = r.step_wall_time;
-  const double ps = tw > 0 ? double(r.particles) * double(r.steps) / tw : 0;
-  const double fe = tw > 0 ? double(r.particles) * double(r.force_evaluations) / tw : 0;
+  // force evaluations: two per step in both integrators, each over the particles of the step
+  const double ps = tw > 0 ? r.particle_steps / tw : 0;
+  const double fe = tw > 0 ? 2 * r.particle_steps / tw : 0;
   h5::write_attr(f, "step_wall_time", tw);
   h5::write_attr(f, "simulated_time", r.sim_time);
   h5::write_attr(f, "particle_steps_per_second", ps);
@@ -301,6 +360,11 @@ void write_checkpoint(const std::string& path, const Case& c, const HostState& s
     h5::write_attr(id, "time", k.time);
     h5::write_attr(id, "step", k.step);
     h5::write_attr(id, "dt_next", k.dt_next);
+    h5::write_attr(id, "spawned", k.spawned);
+    h5::write_attr(id, "deleted", k.deleted);
+    if (!k.section_volume.empty())
+      h5::write_dataset(id, "section_volume", H5T_NATIVE_DOUBLE, k.section_volume.data(),
+                        {hsize_t(k.section_volume.size())});
     h5::write_attr(id, "probe_rows", probe_rows);
     h5::write_attr(id, "frames", frames);
     h5::write_attr(id, "next_probe", next_probe);
@@ -335,6 +399,10 @@ CheckpointData read_checkpoint(const std::string& path, const Case& c) {
   d.clock.time = h5::read_attr_double(id, "time", w + "time");
   d.clock.step = h5::read_attr_int(id, "step", w + "step");
   d.clock.dt_next = h5::read_attr_double(id, "dt_next", w + "dt_next");
+  d.clock.spawned = h5::read_attr_int(id, "spawned", w + "spawned");
+  d.clock.deleted = h5::read_attr_int(id, "deleted", w + "deleted");
+  if (h5::exists(id, "/section_volume"))
+    d.clock.section_volume = h5::read_doubles(id, "/section_volume", w + "section_volume");
   d.probe_rows = h5::read_attr_int(id, "probe_rows", w + "probe_rows");
   d.frames = h5::read_attr_int(id, "frames", w + "frames");
   d.next_probe = h5::read_attr_double(id, "next_probe", w + "next_probe");

@@ -35,6 +35,8 @@ class ResultsWriter {
   long long rows_ = 0, frames_ = 0;
   std::vector<double> frame_times_;
   std::vector<size_t> frame_sizes_;
+  double prev_time_ = 0;              // time and section volumes of the last sample,
+  std::vector<double> prev_volume_;   // for the discharge over the next interval
   bool done_ = false;
 };
 

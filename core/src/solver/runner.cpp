@@ -126,7 +126,7 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   const bool tty = isatty(STDERR_FILENO);
   double last_report = 0;
   long long steps_here = 0;
-  double step_wall = 0;
+  double step_wall = 0, particle_steps = 0;
   const SolverClock start = s.clock();
   double last_sample_time = -inf;
   const double t_stop = k.t_end * (1 - 1e-12);
@@ -134,8 +134,13 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
     const bool want = s.clock().time >= next_probe * (1 - 1e-12);
     ProbeSample ps;
     const auto ts = Clock::now();
-    s.step(want ? &ps : nullptr);
+    try {
+      s.step(want ? &ps : nullptr);
+    } catch (const CapacityError& e) {
+      fail(e.what());
+    }
     step_wall += std::chrono::duration<double>(Clock::now() - ts).count();
+    particle_steps += double(s.particles());
     ++steps_here;
     if (s.error_flags() != 0 || !std::isfinite(s.last_dt()) || !(s.last_dt() > 0))
       fail(s.error_flags() & 1u ? "a particle left the domain" : "non-finite state or time step");
@@ -183,7 +188,8 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   if (w) w->write_frame(st, end.time, end.step);
   RunSummary r;
   r.steps = end.step - start.step;
-  r.particles = (long long)c.particles.size();
+  r.particles = (long long)s.particles();
+  r.particle_steps = particle_steps;
   r.force_evaluations = 2 * r.steps;  // both integrators evaluate forces twice a step
   r.sim_time = end.time - start.time;
   r.wall_time = wall();
@@ -191,13 +197,12 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   r.peak_bytes = s.peak_bytes();
   if (w) w->finish(r);
   if (!o.quiet) {
-    const double pe =
-        r.step_wall_time > 0 ? double(r.particles) * double(r.force_evaluations) / r.step_wall_time : 0;
+    const double pe = r.step_wall_time > 0 ? 2 * r.particle_steps / r.step_wall_time : 0;
     std::fprintf(stderr,
                  "hydrosph-solve: %lld particles, %lld steps to t = %.6g s in %.3f s wall (%s, %s)\n"
                  "  %.3e particle-steps/s, %.3e particle force-evaluations/s, peak %s memory %.1f MiB (%zu B/particle)\n",
                  r.particles, r.steps, end.time, r.wall_time, s.backend().c_str(), s.device().c_str(),
-                 r.step_wall_time > 0 ? double(r.particles) * double(r.steps) / r.step_wall_time : 0.0, pe,
+                 r.step_wall_time > 0 ? r.particle_steps / r.step_wall_time : 0.0, pe,
                  s.backend() == "cuda" ? "device" : "solver", double(r.peak_bytes) / (1024.0 * 1024.0),
                  s.bytes_per_particle());
   }

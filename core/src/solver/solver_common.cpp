@@ -5,6 +5,7 @@
 
 #include "hydrosph/solver.h"
 #include "solver/grid_setup.h"
+#include "solver/open_boundary_setup.h"
 
 namespace hydrosph {
 
@@ -22,9 +23,10 @@ size_t estimate_device_bytes(const Case& c) {
   for (size_t k = 0; k < c.probes.gauges(); ++k)
     samples += size_t((c.probes.gauge_z_max[k] - c.probes.gauge_position[3 * k + 2]) /
                       (0.5 * c.config.dp)) + 1;
+  const size_t cap = derived_capacity(c);  // arrays are allocated for the capacity
   size_t extra = 0;  // arrays of optional models (solver_impl.h allocate)
-  if (c.config.viscosity == ViscosityType::laminar_sps) extra += c.particles.size() * 24;  // SPS tau
-  return estimate_bytes(c.particles.size(), g.ncells, samples) + extra + c.planes.size() * 32;
+  if (c.config.viscosity == ViscosityType::laminar_sps) extra += cap * 24;  // SPS tau
+  return estimate_bytes(cap, g.ncells, samples) + extra + c.planes.size() * 32;
 }
 
 const char* to_string(KernelType k) {
@@ -251,9 +253,11 @@ void validate_case(const Case& c, const std::string& w) {
   unique(q.gauge_names, "gauges/name");
   unique(q.point_names, "points/name");
   unique(q.force_names, "forces/name");
+  unique(q.section_names, "sections/name");
   for (size_t g = 0; g < q.gauges(); ++g)
     if (!(q.gauge_z_max[g] > q.gauge_position[3 * g + 2]))
       fail(w, "/probes/gauges/z_max", "gauge '" + q.gauge_names[g] + "': expected z_max > position z");
+  validate_open_boundaries(c, w);
 }
 
 }  // namespace hydrosph

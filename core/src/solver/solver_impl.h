@@ -4,6 +4,11 @@
 // The local particles are one subdomain: a cell grid over the domain box, particles sorted
 // by cell once per step (the second force evaluation reuses that order; a particle drifts
 // a fraction of a percent of h in half a step, so no pair within the support is missed).
+//
+// The particle count varies with inlets and outlets: arrays hold `capacity` particles, the
+// first n_ are in use. A deleted particle keeps its row with the sort key ncells until the
+// next sort moves it behind the live ones (the compaction); copies made by an inlet are
+// appended behind n_. The counts come back to the host in one 8-byte copy per step.
 #pragma once
 
 #include <algorithm>
@@ -12,14 +17,17 @@
 #include <sstream>
 
 #include "hydrosph/solver.h"
+#include "physics/flow_rate_section.h"
 #include "physics/forces.h"
 #include "physics/integrators.h"
 #include "physics/no_slip_adami2012.h"
 #include "physics/probes.h"
+#include "physics/pseudo_open_boundaries_baw2016.h"
 #include "physics/time_step.h"
 #include "solver/device_array.h"
 #include "solver/grid_setup.h"
 #include "solver/model_dispatch.h"
+#include "solver/open_boundary_setup.h"
 
 namespace hydrosph {
 
@@ -59,7 +67,8 @@ template <class B>
 class SolverImpl final : public Solver {
  public:
   SolverImpl(const Case& c, const SolverOptions&)
-      : cfg_(c.config),
+      : case_(zones_of(c)),
+        cfg_(c.config),
         probes_(c.probes),
         no_slip_(c.config.viscosity != ViscosityType::artificial &&
                  c.config.wall_velocity == WallVelocity::adami2012),
@@ -67,6 +76,10 @@ class SolverImpl final : public Solver {
     grid_ = make_cell_grid(cfg_);
     phys_ = PhysicsParams::from(cfg_);
     n_ = uint32_t(c.particles.size());
+    n0_ = n_;
+    cap_ = uint32_t(derived_capacity(c));
+    open_ = c.inlets.size() + c.outlets.size() + c.probes.sections() > 0;
+    if (open_) sections_ = make_sections(c);
     const size_t need = estimate_device_bytes(c);
     size_t avail = B::free_memory();
     // HYDROSPH_MEMORY_LIMIT_MB caps what the solver may take (a GPU shared with others, and
@@ -76,7 +89,7 @@ class SolverImpl final : public Solver {
     if (need > avail) {
       std::ostringstream m;
       m << "the case needs about " << need / (1024.0 * 1024.0) << " MiB of " << B::name
-        << " memory (" << n_ << " particles, " << grid_.ncells << " cells) but only "
+        << " memory (" << cap_ << " particles of capacity, " << grid_.ncells << " cells) but only "
         << avail / (1024.0 * 1024.0) << " MiB are free";
       throw ResourceError(m.str());
     }
@@ -96,7 +109,14 @@ class SolverImpl final : public Solver {
   }
 
   void restore(const HostState& s, const SolverClock& clock) override {
-    if (s.size() != n_) throw InputError("checkpoint: particle count differs from the case");
+    if (s.size() > cap_ || s.size() == 0)
+      throw InputError("checkpoint: " + std::to_string(s.size()) + " particles, expected 1 to the capacity " +
+                       std::to_string(cap_));
+    if (clock.section_volume.size() != sections_.size() && clock.step > 0)
+      throw InputError("checkpoint: " + std::to_string(clock.section_volume.size()) +
+                       " flow-rate section volumes, the case has " + std::to_string(sections_.size()));
+    n_ = uint32_t(s.size());
+    deleted_pending_ = 0;
     std::vector<double3v> pos(n_);
     std::vector<float4v> vr(n_);
     for (uint32_t i = 0; i < n_; ++i) {
@@ -112,6 +132,7 @@ class SolverImpl final : public Solver {
     B::fill_zero(flag_.data(), sizeof(uint32_t));
     B::for_each(n_, Rebin{pos_a_.data(), poscell_.data(), flag_.data(), grid_});
     clock_ = clock;
+    clock_.section_volume.resize(sections_.size(), 0.0);
     B::synchronize();
   }
 
@@ -137,10 +158,14 @@ class SolverImpl final : public Solver {
     B::for_each(n_, Predictor{sa, grid_, cfg_.integrator == IntegratorType::predictor_corrector});
     forces(velrho_b_);
     const double dt_2star = cfg_.integrator == IntegratorType::predictor_corrector ? time_step() : 0;
+    // x_n for the crossing tests of the open boundaries and sections (pos_spare_ is free
+    // between sorts)
+    if (open_) B::copy(pos_spare_.data(), pos_a_.data(), size_t(n_) * sizeof(double3v));
     if (cfg_.integrator == IntegratorType::predictor_corrector)
       B::for_each(n_, CorrectorPC{sa, grid_});
     else
       B::for_each(n_, CorrectorSymplectic{sa, grid_});
+    if (open_) open_boundaries(clock_.time + dt);
     clock_.time += dt;
     clock_.step += 1;
     if (cfg_.integrator == IntegratorType::predictor_corrector)
@@ -158,6 +183,7 @@ class SolverImpl final : public Solver {
   }
 
   void download(HostState& s) override {
+    if (deleted_pending_) sort_by_cell();  // compact: deleted rows out
     std::vector<double3v> pos(n_);
     std::vector<float4v> vr(n_);
     pos_a_.download(pos.data(), n_);
@@ -191,7 +217,7 @@ class SolverImpl final : public Solver {
     return f;
   }
   double last_dt() const override { return last_dt_; }
-  long long force_evaluations() const override { return force_evals_; }
+  size_t particles() const override { return n_; }
   size_t peak_bytes() const override { return tally_.peak; }
   size_t bytes_per_particle() const override { return per_particle_bytes(); }
   std::string backend() const override { return B::name; }
@@ -201,30 +227,32 @@ class SolverImpl final : public Solver {
   static size_t per_particle_bytes() { return kDeviceBytesPerParticle; }
 
   void allocate() {
-    pos_a_.allocate(n_, tally_);
-    pos_b_.allocate(n_, tally_);
-    pos_spare_.allocate(n_, tally_);
-    velrho_a_.allocate(n_, tally_);
-    velrho_b_.allocate(n_, tally_);
-    f4_spare_.allocate(n_, tally_);
-    poscell_.allocate(n_, tally_);
-    ace_.allocate(n_, tally_);
-    dtterm_.allocate(n_, tally_);
-    mass_.allocate(n_, tally_);
-    mass_spare_.allocate(n_, tally_);
-    kind_.allocate(n_, tally_);
-    kind_spare_.allocate(n_, tally_);
-    group_.allocate(n_, tally_);
-    id_.allocate(n_, tally_);
-    i32_spare_.allocate(n_, tally_);
-    keys_.allocate(n_, tally_);
-    keys_alt_.allocate(n_, tally_);
-    perm_.allocate(n_, tally_);
-    perm_alt_.allocate(n_, tally_);
+    const uint32_t n = cap_;
+    pos_a_.allocate(n, tally_);
+    pos_b_.allocate(n, tally_);
+    pos_spare_.allocate(n, tally_);
+    velrho_a_.allocate(n, tally_);
+    velrho_b_.allocate(n, tally_);
+    f4_spare_.allocate(n, tally_);
+    poscell_.allocate(n, tally_);
+    ace_.allocate(n, tally_);
+    dtterm_.allocate(n, tally_);
+    mass_.allocate(n, tally_);
+    mass_spare_.allocate(n, tally_);
+    kind_.allocate(n, tally_);
+    kind_spare_.allocate(n, tally_);
+    group_.allocate(n, tally_);
+    id_.allocate(n, tally_);
+    i32_spare_.allocate(n, tally_);
+    keys_.allocate(n, tally_);
+    keys_alt_.allocate(n, tally_);
+    perm_.allocate(n, tally_);
+    perm_alt_.allocate(n, tally_);
     cell_start_.allocate(size_t(grid_.ncells) + 1, tally_);
     flag_.allocate(1, tally_);
-    if (no_slip_) ghost_.allocate(n_, tally_);
-    if (sps_) tau_.allocate(n_, tally_);
+    if (open_) counters_.allocate(2, tally_);
+    if (no_slip_) ghost_.allocate(n, tally_);
+    if (sps_) tau_.allocate(n, tally_);
     // Probe sample points: gauges are sampled every dp/2 along their vertical line.
     std::vector<double3v> gpts;
     gauge_offsets_.assign(1, 0);
@@ -264,7 +292,9 @@ class SolverImpl final : public Solver {
 
   void sort_by_cell() {
     B::for_each(n_, ExtractKeys{poscell_.data(), keys_.data(), perm_.data()});
-    B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), n_, grid_.ncells, ws_);
+    // deleted particles carry the key ncells: one more key value when zones exist
+    B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), n_,
+                  open_ ? grid_.ncells + 1 : grid_.ncells, ws_);
     const uint32_t* perm = perm_.data();
     B::for_each(n_, Gather<double3v>{pos_spare_.data(), pos_a_.data(), perm});
     pos_a_.swap(pos_spare_);
@@ -280,6 +310,8 @@ class SolverImpl final : public Solver {
     group_.swap(i32_spare_);
     B::for_each(n_, Gather<int32_t>{i32_spare_.data(), id_.data(), perm});
     id_.swap(i32_spare_);
+    n_ -= deleted_pending_;  // the deleted sorted behind the live particles
+    deleted_pending_ = 0;
     if (n_ == 0) {
       B::fill_zero(cell_start_.data(), (size_t(grid_.ncells) + 1) * sizeof(uint32_t));
     } else {
@@ -312,7 +344,6 @@ class SolverImpl final : public Solver {
       using K = typename M::Kernel;
       B::for_each(n_, ForcesEvaluator<M::D, K, M::Visc, M::Diff>{fa, grid_, phys_, K(cfg_.h)});
     });
-    ++force_evals_;
   }
 
   double time_step() {
@@ -365,6 +396,14 @@ class SolverImpl final : public Solver {
         s.point_pressure.push_back(out[q].w);
       }
     }
+    s.spawned = clock_.spawned;
+    s.deleted = clock_.deleted;
+    s.section_volume = clock_.section_volume;
+    for (size_t q = 0; q < case_.inlets.size(); ++q) {
+      double u[3];
+      inlet_velocity(case_.inlets, q, clock_.time, u);
+      s.inlet_velocity.insert(s.inlet_velocity.end(), {u[0], u[1], u[2]});
+    }
     for (size_t f = 0; f < probes_.forces(); ++f) {
       const double3v c{probes_.force_center[3 * f], probes_.force_center[3 * f + 1],
                        probes_.force_center[3 * f + 2]};
@@ -378,14 +417,70 @@ class SolverImpl final : public Solver {
     return s;
   }
 
+  // Pseudo-inlets/outlets (report 3.6.4) and flow-rate sections after the corrector of
+  // the step that ends at t1: velocities imposed, outlet particles marked deleted, inlet
+  // copies appended, section volumes added. Reads {deleted, spawned} in one copy.
+  void open_boundaries(double t1) {
+    const OpenBoundaryZones zs = make_open_boundary_zones(case_, t1);
+    const bool spawning = zs.ninlets > 0;
+    for (size_t q = 0; q < sections_.size(); ++q) {
+      SectionCrossing sc{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), kind_.data(),
+                         sections_[q], {0, 0, 0}};
+      for (int a = 0; a < 3; ++a) sc.period[a] = grid_.periodic[a] ? grid_.length[a] : 0.0;
+      clock_.section_volume[q] += B::sum(n_, sc);
+    }
+    B::fill_zero(counters_.data(), 2 * sizeof(uint32_t));
+    OpenBoundaryArgs oa{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), kind_.data(),
+                        spawning ? keys_alt_.data() : nullptr, counters_.data(), grid_.ncells};
+    B::for_each(n_, OpenBoundaryStage{oa, zs});
+    if (spawning) B::exclusive_scan(keys_alt_.data(), perm_alt_.data(), n_, counters_.data() + 1, ws_);
+    uint32_t cnt[2];
+    counters_.download(cnt, 2);
+    const uint32_t deleted = cnt[0], spawned = spawning ? cnt[1] : 0;
+    if (size_t(n_) + spawned > cap_) {
+      std::ostringstream m;
+      m << "at t = " << t1 << " s the inlet";
+      std::string names;
+      for (size_t q = 0; q < case_.inlets.size(); ++q) names += (names.empty() ? " '" : ", '") + case_.inlets.names[q] + "'";
+      m << (case_.inlets.size() > 1 ? "s" : "") << names << " need " << size_t(n_) + spawned - deleted
+        << " particles, more than the capacity " << cap_
+        << (cfg_.capacity > 0 ? " (/config capacity)" : " (derived from the inflow volume)")
+        << ": raise /config capacity";
+      throw CapacityError(m.str());
+    }
+    if (spawned) {
+      B::for_each(n_, SpawnCopies{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(),
+                                  mass_.data(), kind_.data(), group_.data(), id_.data(), keys_alt_.data(),
+                                  perm_alt_.data(), flag_.data(), n_, int32_t(n0_ + clock_.spawned), grid_,
+                                  zs});
+    }
+    n_ += spawned;
+    deleted_pending_ = deleted;
+    clock_.spawned += spawned;
+    clock_.deleted += deleted;
+  }
+
+  // The case without its particles: what the zones and sections need during the run.
+  static Case zones_of(const Case& c) {
+    Case z;
+    z.config = c.config;
+    z.probes = c.probes;
+    z.inlets = c.inlets;
+    z.outlets = c.outlets;
+    return z;
+  }
+
+  Case case_;
   CaseConfig cfg_;
   CaseProbes probes_;
   CellGrid grid_;
   PhysicsParams phys_;
-  uint32_t n_ = 0;
+  uint32_t n_ = 0, n0_ = 0, cap_ = 0;  // in use, in the case, allocated
+  bool open_ = false;                  // inlets, outlets or sections exist
+  uint32_t deleted_pending_ = 0;       // marked deleted, compacted at the next sort
+  std::vector<SectionRect> sections_;
   SolverClock clock_;
   double last_dt_ = 0;
-  long long force_evals_ = 0;
   MemoryTally tally_;
   typename B::Workspace ws_;
   DeviceArray<B, double3v> pos_a_, pos_b_, pos_spare_;
@@ -398,7 +493,7 @@ class SolverImpl final : public Solver {
   DeviceArray<B, float> mass_, mass_spare_;
   DeviceArray<B, uint8_t> kind_, kind_spare_;
   DeviceArray<B, int32_t> group_, id_, i32_spare_;
-  DeviceArray<B, uint32_t> keys_, keys_alt_, perm_, perm_alt_, cell_start_, flag_;
+  DeviceArray<B, uint32_t> keys_, keys_alt_, perm_, perm_alt_, cell_start_, flag_, counters_;
   std::vector<size_t> gauge_offsets_;
   DeviceArray<B, double3v> gauge_points_, point_pos_;
   DeviceArray<B, float> gauge_frac_;
