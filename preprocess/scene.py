@@ -486,6 +486,24 @@ class Scene:
             if v is not None:
                 self._config[key] = float(v)
 
+    def rotate_frame(self, angle_deg: float, axis=(0.0, 1.0, 0.0)) -> None:
+        """Declare that the scene's coordinates are the world's turned by ``angle_deg``
+        (right-handed) about ``axis``: world = R scene. Used for a sloped flume built
+        along its floor (x downstream along the floor, z normal to it): the physics'
+        gravity, given in the world (z up), is written as R^T g, so the floor slope
+        appears as a gravity component along x; recorded in ``derivation``. Gauges then
+        measure along the scene's z (normal to the floor). 2D: about y only."""
+        from .geometry.base import rotation_matrix
+
+        a = _unit(axis, "axis", "rotate_frame")
+        if self.dimension == 2 and not np.allclose(np.abs(a), [0, 1, 0]):
+            raise PreprocessError("a 2D scene may only be turned about y", "rotate_frame")
+        if not np.isfinite(angle_deg):
+            raise PreprocessError(f"angle must be finite, got {angle_deg!r}", "rotate_frame")
+        self._frame = (float(angle_deg), a, rotation_matrix(float(angle_deg), a))
+
+    _frame = None
+
     def set_capacity(self, capacity: int) -> None:
         """/config ``capacity``: the most particles the run may hold (formats.md,
         "Particle capacity"). Left unset, the solver derives it from the inflow."""
@@ -1177,6 +1195,16 @@ class Scene:
             cfg["c0"] = fac * np.sqrt(g * depth)
             notes.append(
                 f"c0 = c0_factor * sqrt(|g| * c0_depth) = {fac:g} * sqrt({g:g} * {depth:g}) m/s"
+            )
+        if self._frame is not None:
+            angle, axis, R = self._frame
+            g_world = np.asarray(cfg.get("gravity", (0.0, 0.0, -9.81)), dtype=float)
+            g = R.T @ g_world
+            g[np.abs(g) < 1e-15 * max(np.linalg.norm(g), 1.0)] = 0.0
+            cfg["gravity"] = g
+            notes.append(
+                f"gravity = R^T g_world = {fmt(g)} m/s^2: the scene frame is the world's turned "
+                f"by {angle:g} deg about {fmt(axis)} (g_world = {fmt(g_world)})"
             )
         for key, val in self._config.items():
             if key in cfg:

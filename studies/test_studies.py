@@ -1,5 +1,6 @@
 """Every study: its file loads in every profile, it runs one solver step (smoke), and the
-quick profiles of dambreak and koshizuka run end to end to a report.
+quick profiles of dambreak, koshizuka, hydrostatic and poiseuille run end to end to a
+report (the last two against analytic references).
 
 The solver is $HYDROSPH_SOLVER or build/cpu/hydrosph-solve (``make test`` builds it);
 tests that need it skip, saying so, when it is missing. A study that needs solver
@@ -14,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydrosph.workflows.engine import missing_features
 from hydrosph.workflows.stages import Params, load_scene_module, solver_path
@@ -74,17 +76,58 @@ def test_smoke_one_step(name, tmp_path):
     assert (run / "probes.nc").exists()
 
 
-def test_fishpass_geometry_builds_and_study_is_refused():
-    loaded = load_study("fishpass", "quick")
-    # inlets and outlets are still missing from the solver (LJ walls landed)
-    assert set(missing_features(loaded)) >= {"inlets", "outlets"}
+def _fishpass_case(tmp_path, profile="quick"):
+    loaded = load_study("fishpass", profile)
     module = load_scene_module(loaded.directory)
-    run = loaded.runs(False)[0]
-    scene = module.build_geometry(Params(run.params(loaded)))
-    summary = scene.summary()
-    assert "fluid" in str(summary)
-    names = scene.probes.gauge_names
+    params = loaded.runs(False)[0].params(loaded)
+    scene = module.build_scene(Params(params))
+    physics = {k: v for k, v in params["config"].items() if k not in ("dimension", "dp")}
+    physics["derivation"] = params["derivation"]
+    case = tmp_path / "case.h5"
+    return loaded, scene, scene.write_case(case, physics), case
+
+
+def test_fishpass_case_is_written(tmp_path):
+    from hydrosph.preprocess import read_case_file
+
+    loaded, scene, summary, case = _fishpass_case(tmp_path)
+    c = read_case_file(case)
+    assert summary.boundary == 0 and summary.lj_boundary > 0 and summary.fluid > 0
+    assert [q for q in c.planes["name"]] == ["side_near", "side_far"]
+    assert [i.name for i in c.inlets] == ["inflow"] and [o.name for o in c.outlets] == ["fall"]
+    # 16 dp zone; u = Q / A with A the water of its generation half, ramped over 1 s
+    (inlet,) = c.inlets
+    assert np.isclose(inlet.box_max[0] - inlet.box_min[0], 16 * 0.03)
+    assert inlet.table[0, 1] == 0 and np.isclose(inlet.table[1, 0], 1.0)
+    assert 0.09 < inlet.table[1, 1] < 0.12  # 0.0196 m3/s over about 0.785 x 0.25 m
+    assert "inlet 'inflow': u = Q / A" in c.config["derivation"]
+    # gravity turned into the flume frame: the 2.8 % slope as an x component
+    g = c.config["gravity"]
+    assert np.isclose(g[0] / -g[2], 0.028) and np.isclose(np.linalg.norm(g), 9.81)
+    assert c.config["lj_strength"] > 0 and "capacity" not in c.config
+    names = c.probes.gauge_names
     assert {f"pool{i}_{g}" for i in (1, 2, 3) for g in "AB"} <= set(names)
+    assert {"Q_inflow", "Q_pool1", "Q_pool2", "Q_pool3", "Q_outflow", "Q_crest"} == set(
+        c.probes.section_names
+    )
+    assert 100 < len(c.probes.point_names) <= 140  # ADV grid less points near baffles
+    assert summary.capacity > summary.total  # derived from the inflow, as the solver does
+
+
+def test_fishpass_solver_accepts_or_names_what_it_lacks(tmp_path):
+    """The solver's --check on the quick case: valid where it provides inlets and outlets;
+    otherwise refused, and the workflow refuses the study naming the features."""
+    loaded, _, _, case = _fishpass_case(tmp_path)
+    missing = missing_features(loaded)
+    assert set(missing) <= {"lj_planes", "lj_boundary_particles", "inlets", "outlets"}
+    solver = _need_solver()
+    out = subprocess.run([str(solver), str(case), "--check"], capture_output=True, text=True)
+    if missing:
+        assert out.returncode == 2 and "not supported" in out.stderr, out.stderr
+        refused = _hydrosph(tmp_path, "study", "fishpass", "--until", "preprocess")
+        assert refused.returncode != 0 and all(f in refused.stderr for f in missing)
+    else:
+        assert out.returncode == 0, out.stdout + out.stderr
 
 
 def _end_to_end(name, tmp_path):
@@ -110,6 +153,40 @@ def test_dambreak_quick_end_to_end(tmp_path):
 def test_koshizuka_quick_end_to_end(tmp_path):
     page, metrics = _end_to_end("koshizuka", tmp_path)
     assert "front" in metrics["comparisons"]
+
+
+def test_hydrostatic_quick_end_to_end(tmp_path):
+    """dp = H/20, 4 s: pressure after settling (3-4 s) against rho0 |g| (H - z), level
+    against H. Tolerances are regression bounds on this coarse run, not accuracy claims:
+    measured on the CPU backend at 5fdafcb, P10 relative RMSE 0.010 and level RMSE 0.2 mm
+    (dp/100); asserted < 0.05 and < dp / 4 (the gauge's interpolation resolves a fraction
+    of dp). A few seconds of solver time on 2 cores."""
+    page, metrics = _end_to_end("hydrostatic", tmp_path)
+    c = metrics["comparisons"]
+    assert set(c) == {"P10", "P25", "P40", "G"}
+    assert "<h2>Analytic comparisons</h2>" in page and "window [3, 1000] s" in page
+    p10 = c["P10"]
+    assert p10["reference"] == "hydrostatic_pressure" and p10["t_start"] >= 3.0
+    assert p10["reference_inputs"]["depth"] == 0.5 and p10["reference_inputs"]["rho0"] == 1000.0
+    assert p10["relative_rmse"] < 0.05, p10
+    assert c["G"]["rmse"] < 0.025 / 4, c["G"]
+
+
+def test_poiseuille_quick_end_to_end(tmp_path):
+    """dp = d/20, 0.5 s (five viscous times): the x velocity at U05..U95 at every probe
+    time against Morris et al. 1997 eq. 21. Measured on the CPU backend at 5fdafcb:
+    centreline relative RMSE 0.096 (the SPH flow runs faster than the series, by 14 % at
+    steady state: the dynamic-boundary wall acts about 0.7 dp beyond z = 0 and d); asserted
+    < 0.15 and symmetric across the channel (U05/U95, U25/U75 within 1 %). About a second
+    of solver time."""
+    page, metrics = _end_to_end("poiseuille", tmp_path)
+    c = metrics["comparisons"]
+    assert set(c) == {"U05", "U25", "U50", "U75", "U95"}
+    assert "Morris" in page and "convergence" in page
+    assert c["U50"]["t_start"] == 0.0 and c["U50"]["n_samples"] == 51
+    assert c["U50"]["relative_rmse"] < 0.15, c["U50"]
+    for a, b in (("U05", "U95"), ("U25", "U75")):
+        assert abs(c[a]["rmse"] - c[b]["rmse"]) <= 0.01 * c[a]["rmse"]
 
 
 __all__ = ["Path"]

@@ -38,9 +38,9 @@ from .study import LoadedStudy, RunSpec, StudyError, load_study, repo_root
 SNAKEFILE = Path(__file__).with_name("Snakefile")
 SLURM_PROFILE = Path(__file__).with_name("profiles") / "slurm"
 
-#: What the version-1 solver provides of the optional features (docs/formats.md: a v1
-#: solver rejects /planes, /bodies, /inlets, /outlets, /motions). A solver that knows
-#: `--features` is asked instead.
+#: The optional features of a solver that does not answer `--features` (the first
+#: version: none). Every later build is asked: `hydrosph-solve --features` prints what it
+#: provides (lj_planes, lj_boundary_particles, ...; inlets and outlets once core has them).
 V1_FEATURES: frozenset[str] = frozenset()
 
 
@@ -308,7 +308,7 @@ def run_study(
         raise StudyError(
             f"{loaded.directory / 'study.yaml'}: study {loaded.name!r} requires solver "
             f"features {', '.join(missing)}, which {solver_path()} does not provide "
-            "(docs/formats.md: a version-1 solver rejects /planes, /inlets, /outlets); "
+            "(`hydrosph-solve --features` lists what it does; it would reject such a case); "
             "it cannot run until they land in core/"
         )
     solver = solver_path()

@@ -262,3 +262,14 @@ def test_inlet_generation_half_follows_the_direction():
               np.ones(3), np.zeros((1, 4)))  # fmt: skip
     lo, hi = i.generation_half()
     assert lo[0] == 0.5 and hi[0] == 1.0  # upstream of a flow along -x is the high end
+
+
+def test_rotated_frame_turns_gravity(tmp_path, physics):
+    s = channel()
+    angle = np.degrees(np.arctan(0.028))
+    s.rotate_frame(angle)  # a flume on a 2.8 % slope built along its floor
+    s.write_case(tmp_path / "case.h5", physics)
+    c = read_case_file(tmp_path / "case.h5")
+    g = c.config["gravity"]
+    assert np.isclose(np.linalg.norm(g), 9.81) and np.isclose(g[0] / -g[2], 0.028)
+    assert "the scene frame is the world's turned by" in c.config["derivation"]

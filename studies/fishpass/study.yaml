@@ -1,8 +1,9 @@
 # Vertical-slot fish pass, BAW laboratory model (the report's main case; scenes.md).
 # Flume coordinates: x downstream along the sloped floor, y across from the side wall at
-# the long baffles (B), z normal to the floor; scene.py tilts everything by the slope.
-# NOT RUNNABLE YET: needs Lennard-Jones planes and boundary particles, a pseudo-inlet and
-# an outlet, which neither hydrosph-solve v1 nor hydrosph.preprocess provide (see README).
+# the long baffles (B), z normal to the floor; scene.py turns gravity into that frame
+# (Scene.rotate_frame), so the world gravity below stays (0, 0, -9.81).
+# Runs once hydrosph-solve provides inlets and outlets (see README): the workflow checks
+# `requires` against `hydrosph-solve --features` and refuses the study before that.
 title: "Vertical-slot fish pass (BAW laboratory model)"
 description: >
   A flume on a 2.8 % slope with vertical-slot cross-walls (baffles A, B, C) forming
@@ -46,7 +47,14 @@ parameters:
     units: m3/s
     bounds: [0.001, 0.2]
     doc: "inflow Q; not in the report; the GPUSPH scene imposed 0.1 m/s over the inflow section (0.785 m x 0.25 m = 19.6 l/s)"
-  inlet_zone_dp: {type: int, default: 16, bounds: [4, 64], doc: "pseudo-inlet zone length in dp (half spawning, half fading)"}
+  inlet_zone_dp: {type: int, default: 16, bounds: [8, 64], doc: "pseudo-inlet zone length in dp (half spawning, half fading; each half >= 2h)"}
+  inflow_ramp: {default: 1.0, units: s, bounds: [0.0, 10.0], doc: "time over which the inflow discharge rises linearly from 0 to Q (0 = at once)"}
+  lj_strength_factor:
+    type: float
+    default: 2.0
+    units: "1"
+    bounds: [0.5, 10.0]
+    doc: "k of the Lennard-Jones wall strength D = k g H, H = max(water_depth, head_drop) (formats.md: k about 1-5)"
   head_drop:
     default: 0.336
     units: m
@@ -69,7 +77,8 @@ physics:
   nu: 1.0e-6             # m2/s
   density_diffusion: molteni_colagrossi2009
   delta: 0.1
-  boundary: lennard_jones  # floor, baffles: LJ particles at twice the fluid density
+  boundary: dbc          # names the model of kind-1 particles (none here): the floor and
+                         # baffles are kind-2 LJ particles, the side walls LJ planes (scene.py)
   integrator: predictor_corrector
   cfl: 0.3
 
