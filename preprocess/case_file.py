@@ -330,8 +330,11 @@ class Case:
 def derived_capacity(n0: int, inlets, dp: float, dim: int, t_end: float) -> int:
     """The capacity the solver derives when /config has none (formats.md, "Particle
     capacity"): N0 + sum over inlets of 1.1 A (integral of u.direction dt) / dp^D."""
-    extra = sum(1.1 * i.cross_section(dim) * i.inflow_length(t_end) / dp**dim for i in inlets)
-    return int(n0 + np.ceil(extra)) if inlets else int(n0)
+    # Rounded up per inlet, as the solver does (derived_capacity in open_boundary_setup.cpp).
+    extra = sum(
+        int(np.ceil(1.1 * i.cross_section(dim) * i.inflow_length(t_end) / dp**dim)) for i in inlets
+    )
+    return int(n0 + extra)
 
 
 def _axes(dim):
@@ -419,7 +422,7 @@ def _check_inlets(inlets, cfg: dict, particles: dict) -> None:
         ax = int(np.argmax(np.abs(d)))
         e = np.zeros(3)
         e[ax] = np.sign(d[ax])
-        if not np.allclose(d, e, rtol=0, atol=1e-9):
+        if np.any(np.delete(d, ax) != 0) or abs(abs(d[ax]) - 1) > 1e-12:
             raise _err(where, f"direction {fmt(d)} must be one of +-e_x, +-e_y, +-e_z")
         if dim == 2 and ax == 1:
             raise _err(where, "direction +-e_y is not allowed in a 2D case (x-z plane)")
@@ -463,6 +466,52 @@ def _check_inlets(inlets, cfg: dict, particles: dict) -> None:
                 f"the generation half {fmt(glo)} .. {fmt(ghi)} holds no fluid; the case must "
                 "start with it filled up to the water level (fill it in the scene)",
             )
+        # The upstream face must be open: no boundary particle within 2h upstream of it
+        # across the box's section (the half moves rigidly; a wall there would see the
+        # fluid pull away).
+        face = lo[ax] if e[ax] > 0 else hi[ax]
+        wall = pos[kind != 0]
+        up = e[ax] * (face - wall[:, ax])
+        m = (up >= 0) & (up < 2 * h)
+        for a in _axes(dim):
+            if a != ax:
+                m &= (wall[:, a] >= lo[a]) & (wall[:, a] <= hi[a])
+        if np.any(m):
+            x = wall[np.nonzero(m)[0][0]]
+            raise _err(
+                where,
+                f"{np.count_nonzero(m)} boundary particle(s) lie within 2h = {2 * h:.4g} m "
+                f"upstream of the zone's upstream face, e.g. at {fmt(x)}; the upstream face "
+                "must be open (move the wall back or the zone forward)",
+            )
+
+
+#: The solver's limits (core/src/solver/open_boundary_setup.cpp, formats.md /inlets).
+MAX_INLETS = 8
+MAX_OUTLETS = 8
+
+
+def _check_zones(inlets, outlets, cfg: dict) -> None:
+    """Inlets and outlets together: at most 8 of each, names unique across both, no two
+    zones overlapping (a particle belongs to one zone only)."""
+    if len(inlets) > MAX_INLETS:
+        raise _err("/inlets/name", f"at most {MAX_INLETS} inlets are supported, got {len(inlets)}")
+    if len(outlets) > MAX_OUTLETS:
+        raise _err(
+            "/outlets/name", f"at most {MAX_OUTLETS} outlets are supported, got {len(outlets)}"
+        )
+    zones = list(inlets) + list(outlets)
+    _check_names([z.name for z in zones], "/inlets/name, /outlets/name (one namespace)")
+    ax = _axes(cfg["dimension"])
+    for a, za in enumerate(zones):
+        for zb in zones[a + 1 :]:
+            lo1, hi1 = np.asarray(za.box_min), np.asarray(za.box_max)
+            lo2, hi2 = np.asarray(zb.box_min), np.asarray(zb.box_max)
+            if not np.any((hi1[ax] <= lo2[ax]) | (hi2[ax] <= lo1[ax])):
+                raise _err(
+                    f"zones {za.name!r} and {zb.name!r}",
+                    "overlap (a particle may belong to one inlet or outlet zone only)",
+                )
 
 
 def _check_outlets(outlets, cfg: dict) -> None:
@@ -589,6 +638,8 @@ def validate_case(
                 f"lj boundary (kind 2) particles act within lj_r0 = {r0:g} m, which must not "
                 f"exceed the kernel support 2h = {2 * cfg['h']:g} m",
             )
+    if "capacity" in cfg and cfg["capacity"] >= 2**31 - 1:
+        raise _err("/config attribute 'capacity'", "more than 2^31 particles are not supported")
     if "capacity" in cfg and cfg["capacity"] < n:
         raise _err(
             "/config attribute 'capacity'",
@@ -600,6 +651,8 @@ def validate_case(
         _check_inlets(list(inlets), cfg, particles)
     if outlets:
         _check_outlets(list(outlets), cfg)
+    if inlets or outlets:
+        _check_zones(list(inlets), list(outlets), cfg)
     if probes is not None:
         _check_names(probes.gauge_names, "/probes/gauges/name")
         _check_names(probes.point_names, "/probes/points/name")

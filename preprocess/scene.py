@@ -520,6 +520,10 @@ class Scene:
         if name in names:
             raise PreprocessError(f"{what} name is already used", name)
 
+    def _zone_names(self):
+        # Inlets and outlets share one namespace (the solver's messages name either).
+        return [i.name for i in self.inlets] + [o.name for o in self.outlets]
+
     def _zone_box(self, name, geometry, what):
         """Corners of an axis-aligned Box zone inside the domain (2D: y = 0)."""
         from .geometry import Box
@@ -574,7 +578,7 @@ class Scene:
         derived goes into /config ``derivation``. ``imposed``: which components are
         imposed (1) or left free (0). The generation half must hold fluid at the start
         (fill it): write_case refuses it otherwise."""
-        self._role_name(name, [i.name for i in self.inlets], "inlet")
+        self._role_name(name, self._zone_names(), "inlet")
         lo, hi = self._zone_box(name, geometry, "inlet")
         d = _axis_direction(direction, name)
         if self.dimension == 2 and d[1] != 0:
@@ -636,7 +640,7 @@ class Scene:
     def outlet(self, name: str, geometry: Geometry) -> case_file.Outlet:
         """A particle-deleting outlet zone (/outlets): an axis-aligned Box inside the
         domain; fluid that ends a step inside it is deleted."""
-        self._role_name(name, [o.name for o in self.outlets], "outlet")
+        self._role_name(name, self._zone_names(), "outlet")
         lo, hi = self._zone_box(name, geometry, "outlet")
         o = case_file.Outlet(name, lo, hi)
         self.outlets.append(o)

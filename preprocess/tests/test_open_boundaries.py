@@ -152,6 +152,18 @@ def _baffle_not_unfilled():
     return s
 
 
+def _wall_upstream():
+    s = channel()
+    s.boundary(Box((-0.05, 0, 0), (0, W, H), name="endwall"), model="lj", direction="inward")
+    return s
+
+
+def _overlapping_zones():
+    s = channel()
+    s.outlet("out2", Box((0.7, 0, 0), (0.9, W, H)))
+    return s
+
+
 def _empty_generation_half():
     s = Scene(3, DP, ((-0.1, -0.1, -0.1), (L + 0.1, W + 0.1, H + 0.1)))
     s.fill(Box((1.0, 0, 0), (L, W, D), name="water"))
@@ -170,6 +182,8 @@ def _empty_generation_half():
         (lambda: channel(velocity=[(0, 0.1, 0, 0), (0, 0.2, 0, 0)]), "strictly increasing"),
         (lambda: channel(discharge=-1.0), "in: discharge must be >= 0"),
         (_empty_generation_half, "in: the generation half .* holds no fluid"),
+        (_wall_upstream, "inlet 'in'.*within 2h = 0.13 m upstream.*must be open"),
+        (_overlapping_zones, "zones 'in' and 'out2': overlap"),
     ],
 )
 def test_bad_input_is_refused(tmp_path, physics, fn, match):
@@ -191,6 +205,7 @@ def test_bad_input_is_refused(tmp_path, physics, fn, match):
          "in: inlet name is already used"),
         (lambda s: s.inlet("i2", Box((0, 0, 0), (1, W, H)), "+x"), "give velocity or discharge"),
         (lambda s: s.outlet("o2", Sphere((1, 0.2, 0.2), 0.1)), "o2: outlet zone must be a Box"),
+        (lambda s: s.outlet("in", Box((1, 0, 0), (1.1, W, H))), "in: outlet name is already used"),
         (lambda s: s.section("S", (1, 0, 0), (0, 1, 0), (0, 0, 1), normal=(1, 1, 0)),
          "S: normal .* must be perpendicular to edge_u"),
         (lambda s: s.section("S", (1, 0, 0), (0, 1, 0), (0, 2, 0)),
