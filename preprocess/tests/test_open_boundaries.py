@@ -288,3 +288,25 @@ def test_rotated_frame_turns_gravity(tmp_path, physics):
     g = c.config["gravity"]
     assert np.isclose(np.linalg.norm(g), 9.81) and np.isclose(g[0] / -g[2], 0.028)
     assert "the scene frame is the world's turned by" in c.config["derivation"]
+
+
+def test_lj_container_and_lattice_cut_layers(tmp_path, physics):
+    """Outward LJ sheets of a tank (a Box grown by dp/2) and the dp/2-lattice cut of a
+    circle (2D): spacing dp/2, at dp/2 from the surface, fluid at least 0.9 lj_r0 away."""
+    from hydrosph.preprocess import Sphere
+
+    s = Scene(2, DP, ((-0.2, 0, -0.2), (1.2, 0, 1.2)))
+    s.boundary(Box((0, 0), (1, 1), name="tank"), model="lj")
+    s.fill(Box((0, 0), (1, 0.5), name="water"))
+    c = Sphere((0.5, 0, 0.25), 0.15, name="pile")
+    s.boundary(c, model="lj", direction="inward")
+    s.unfill(c, distance=(0.9 - 0.25 + 0.02) * DP)
+    s.lennard_jones(strength=5.0)
+    p = s.build()
+    tank = p.position[(p.kind == 2) & (p.source == 0)]
+    assert len(tank) == 4 * 42  # the square grown by dp/2: 1.05 m sides, 42 steps of dp/2
+    pile = p.position[(p.kind == 2) & (p.source == 2)]
+    r = np.linalg.norm(pile[:, [0, 2]] - [0.5, 0.25], axis=1)
+    assert np.all((r > 0.15 - 0.75 * DP) & (r <= 0.15 - 0.25 * DP + 1e-12))
+    assert abs(len(pile) / (2 * np.pi * (0.15 - DP / 2) / (DP / 2)) - 1) < 0.35
+    s.write_case(tmp_path / "case.h5", physics)  # the gap check passes
