@@ -1,11 +1,19 @@
-"""hydrosph.validation: laboratory datasets, error metrics, run metrics and study reports.
+"""hydrosph.validation: laboratory datasets, analytic references, error metrics, run
+metrics and study reports.
 
 See validation/README.md for the datasets, the metric formulas, the lab_spec format and
 the signatures of ``compute_run_metrics`` and ``build_report``.
 """
 
+from .analytic import (
+    hydrostatic_level,
+    hydrostatic_pressure,
+    poiseuille_steady,
+    poiseuille_transient_morris1997,
+)
 from .compare import (
     LabSpecError,
+    analytic_series,
     check_lab_spec,
     compute_run_metrics,
     lab_series,
@@ -32,11 +40,14 @@ __all__ = [
     "LabSpecError",
     "ReportError",
     "TimeOverlapError",
+    "analytic_series",
     "build_report",
     "check_lab_spec",
     "compute_run_metrics",
     "data_roots",
     "dataset_dir",
+    "hydrostatic_level",
+    "hydrostatic_pressure",
     "lab_series",
     "load",
     "load_koshizuka_oka1996",
@@ -45,6 +56,8 @@ __all__ = [
     "load_martin_moyce1952",
     "load_spheric2",
     "load_usace_runup",
+    "poiseuille_steady",
+    "poiseuille_transient_morris1997",
     "simulated_series",
     "write_run_metrics",
 ]

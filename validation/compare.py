@@ -22,6 +22,21 @@ end), ``pressure`` / ``velocity`` (points), ``force`` / ``torque`` (bodies), wit
 results.h5): compared non-dimensionally, Z = front / L against T = t sqrt(2 g / L), L =
 ``column_width``. Optional ``sim.scale`` and ``sim.time_shift`` (s, added to simulated
 time), ``window`` [t0, t1] (s) and ``peak_mode`` (max, min, abs) per comparison.
+
+A comparison with ``analytic`` instead of ``lab`` compares with an exact solution of
+:mod:`hydrosph.validation.analytic`, evaluated at the simulation's own probe times::
+
+    {"name": "P10", "sim": {"quantity": "pressure", "probe": "P10"},
+     "analytic": {"reference": "hydrostatic_pressure", "depth": "water_depth"},
+     "window": [0.5, 2.0]}
+
+``analytic.reference``: ``hydrostatic_pressure`` (``depth`` H, optional ``bed``, default
+0: p = rho0 |g| (bed + H - z) at the probe's height z along -g), ``hydrostatic_level``
+(``depth``, ``bed``: level = bed + H) or ``poiseuille_transient_morris1997`` (``width``
+d, optional ``wall`` z of the lower plate (default 0), ``axis`` across the plates
+(default z), ``terms``; F is the gravity component along ``sim.component``). Lengths are
+numbers (m) or the name of a scene parameter of the run (``parameters``); rho0, gravity
+and nu always come from the run's /config (results.h5, else the ``config`` given).
 """
 
 from __future__ import annotations
@@ -38,8 +53,8 @@ from hydrosph.postprocess.derived import front_position, gauge_depth
 from hydrosph.postprocess.probes_nc import open_probes
 from hydrosph.postprocess.results import Results, open_results
 
-from . import datasets
-from .metrics import compare_series, front_error
+from . import analytic, datasets
+from .metrics import analytic_error, compare_series, front_error
 
 METRICS_SCHEMA = "hydrosph-metrics"
 METRICS_SCHEMA_VERSION = 1
@@ -59,7 +74,15 @@ _SIM_KEYS = {
     "origin", "column_width", "min_neighbours", "radius", "axis",
 }  # fmt: skip
 _LAB_KEYS = {"dataset", "args", "variable", "select", "band"}
-_CMP_KEYS = {"name", "sim", "lab", "window", "peak_mode"}
+_CMP_KEYS = {"name", "sim", "lab", "analytic", "window", "peak_mode"}
+_ANALYTIC_KEYS = {"reference", "depth", "bed", "width", "wall", "axis", "terms"}
+# reference -> (sim quantity it compares with, required keys, optional keys)
+ANALYTIC = {
+    "hydrostatic_pressure": ("pressure", {"depth"}, {"bed"}),
+    "hydrostatic_level": ("level", {"depth"}, {"bed"}),
+    "poiseuille_transient_morris1997": ("velocity", {"width"}, {"wall", "axis", "terms"}),
+}
+_AXES = ("x", "y", "z")
 
 
 class LabSpecError(ValueError):
@@ -78,13 +101,19 @@ def check_lab_spec(lab_spec: dict) -> list[dict]:
             (_CMP_KEYS, c, ""),
             (_SIM_KEYS, c.get("sim", {}), "sim."),
             (_LAB_KEYS, c.get("lab", {}), "lab."),
+            (_ANALYTIC_KEYS, c.get("analytic") or {}, "analytic."),
         ):
             unknown = sorted(set(d) - keys)
             if unknown:
                 raise LabSpecError(f"{where}: unknown keys {[label + k for k in unknown]}")
-        for k in ("name", "sim", "lab"):
+        for k in ("name", "sim"):
             if k not in c:
                 raise LabSpecError(f"{where}: missing '{k}'")
+        if ("lab" in c) == ("analytic" in c):
+            raise LabSpecError(
+                f"{where}: give exactly one of 'lab' (a laboratory data set) or 'analytic' "
+                f"(an exact solution: {sorted(ANALYTIC)})"
+            )
         if c["name"] in seen:
             raise LabSpecError(f"{where}: duplicate name {c['name']!r}")
         seen.add(c["name"])
@@ -95,9 +124,60 @@ def check_lab_spec(lab_spec: dict) -> list[dict]:
             raise LabSpecError(f"{where}: sim.probe is required for quantity {q!r}")
         if q == "front" and "column_width" not in c["sim"]:
             raise LabSpecError(f"{where}: sim.column_width (m) is required for 'front'")
-        if "dataset" not in c["lab"]:
+        if "analytic" in c:
+            _check_analytic(c, where)
+        elif "dataset" not in c["lab"]:
             raise LabSpecError(f"{where}: lab.dataset is required")
     return comps
+
+
+def _check_analytic(c: dict, where: str) -> None:
+    a = c["analytic"]
+    ref = a.get("reference") if isinstance(a, dict) else None
+    if ref not in ANALYTIC:
+        raise LabSpecError(f"{where}: analytic.reference {ref!r} is not one of {sorted(ANALYTIC)}")
+    quantity, required, optional = ANALYTIC[ref]
+    if c["sim"]["quantity"] != quantity:
+        raise LabSpecError(
+            f"{where}: analytic.reference {ref!r} compares sim.quantity {quantity!r}, "
+            f"not {c['sim']['quantity']!r}"
+        )
+    missing = sorted(required - set(a))
+    if missing:
+        raise LabSpecError(
+            f"{where}: analytic.reference {ref!r} needs {['analytic.' + k for k in missing]}"
+        )
+    extra = sorted(set(a) - required - optional - {"reference"})
+    if extra:
+        raise LabSpecError(
+            f"{where}: analytic.reference {ref!r} takes no {['analytic.' + k for k in extra]} "
+            f"(it takes {sorted(required | optional)})"
+        )
+    for k in ("depth", "bed", "width", "wall"):
+        if k in a and (isinstance(a[k], bool) or not isinstance(a[k], int | float | str)):
+            raise LabSpecError(
+                f"{where}: analytic.{k} must be a length in m or a parameter name, not {a[k]!r}"
+            )
+    if "axis" in a and a["axis"] not in _AXES:
+        raise LabSpecError(f"{where}: analytic.axis must be x, y or z, not {a['axis']!r}")
+    if "terms" in a and (
+        isinstance(a["terms"], bool) or not isinstance(a["terms"], int) or a["terms"] < 1
+    ):
+        raise LabSpecError(f"{where}: analytic.terms must be an integer >= 1, not {a['terms']!r}")
+    if quantity == "velocity":
+        comp = c["sim"].get("component", "x")
+        if comp not in _AXES:
+            raise LabSpecError(
+                f"{where}: {ref!r} compares one velocity component (sim.component x, y or "
+                f"z, along the driving force), not {comp!r}"
+            )
+        if comp == a.get("axis", "z"):
+            raise LabSpecError(
+                f"{where}: the flow component sim.component {comp!r} must differ from "
+                f"analytic.axis {a.get('axis', 'z')!r} (the coordinate across the plates)"
+            )
+    if "peak_mode" in c:
+        raise LabSpecError(f"{where}: peak_mode does not apply to an analytic comparison")
 
 
 def open_source(path: str | os.PathLike) -> Results | xr.Dataset:
@@ -216,10 +296,160 @@ def lab_series(
     return series, band, ds
 
 
-def compute_comparison(source: Results | xr.Dataset, comparison: dict) -> dict[str, Any]:
-    """Metrics of one comparison (see metrics.compare_series / front_error)."""
+def _probe_position(source: Results | xr.Dataset, quantity: str, probe: str) -> np.ndarray:
+    """(x, y, z) of a gauge (its lower end) or point probe, from the run's file."""
+    group, var, dim = QUANTITIES[quantity]
+    if isinstance(source, Results):
+        if not source.has(group):
+            raise LabSpecError(f"{source.path}: no {group} recorded, needed for {quantity!r}")
+        ds = getattr(source, group)()
+    else:
+        ds = source
+    names = [str(n) for n in ds[dim].values] if dim in ds else []
+    if probe not in names:
+        raise LabSpecError(f"{_source_name(source)}: probe {probe!r} not among the {group} {names}")
+    return np.array([float(ds[f"{dim}_{c}"].sel({dim: probe})) for c in _AXES])
+
+
+def run_config(source: Results | xr.Dataset, config: dict | None = None) -> dict[str, Any]:
+    """The run's /config: results.h5's copy, else ``config`` (params.json ``config``)."""
+    cfg = dict(source.config) if isinstance(source, Results) and source.config else {}
+    return cfg or dict(config or {})
+
+
+def _length(a: dict, key: str, parameters: dict | None, where: str, default=None) -> float:
+    v = a.get(key, default)
+    if isinstance(v, str):
+        if parameters is None or v not in parameters:
+            have = sorted(parameters) if parameters is not None else "none given"
+            raise LabSpecError(
+                f"{where}: analytic.{key} names the parameter {v!r}, which the run does not "
+                f"have (its parameters: {have})"
+            )
+        v = parameters[v]
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        raise LabSpecError(f"{where}: analytic.{key} = {v!r} is not a length in m") from None
+
+
+def _config_value(cfg: dict, key: str, where: str, why: str):
+    if key not in cfg:
+        raise LabSpecError(
+            f"{where}: the run's /config has no {key!r} ({why}); has {sorted(cfg) or 'nothing'}"
+        )
+    return cfg[key]
+
+
+def analytic_series(
+    source: Results | xr.Dataset,
+    comparison: dict,
+    times,
+    *,
+    parameters: dict | None = None,
+    config: dict | None = None,
+) -> tuple[xr.DataArray, dict[str, Any]]:
+    """The analytic reference of ``comparison`` at ``times`` (s), and its inputs.
+
+    The physics (rho0, gravity, nu) is the run's /config (see :func:`run_config`); lengths
+    are numbers or names of the run's ``parameters``; the probe's position is the file's.
+    Returns the reference (dims ``time``) and ``{"reference", "title", "citation",
+    "inputs": {...}}`` (the numbers it was evaluated with).
+    """
+    a = comparison["analytic"]
+    ref = a["reference"]
+    where = f"comparison {comparison['name']} ({ref})"
+    sim = comparison["sim"]
+    cfg = run_config(source, config)
+    pos = _probe_position(source, sim["quantity"], sim["probe"])
+    t = np.asarray(times, float)
+    gravity = np.asarray(
+        _config_value(cfg, "gravity", where, "the body force of the reference"), float
+    ).reshape(3)
+    g = float(np.linalg.norm(gravity))
+    info = analytic.REFERENCES[ref]
+    if ref in ("hydrostatic_pressure", "hydrostatic_level"):
+        depth = _length(a, "depth", parameters, where)
+        bed = _length(a, "bed", parameters, where, default=0.0)
+        if g == 0:
+            raise LabSpecError(f"{where}: the run's gravity is zero; hydrostatics needs |g| > 0")
+        if ref == "hydrostatic_level":
+            values = np.full(t.shape, analytic.hydrostatic_level(depth=depth, bed=bed))
+            inputs = {"depth": depth, "bed": bed}
+        else:
+            rho0 = float(_config_value(cfg, "rho0", where, "the reference density"))
+            height = float(-np.dot(pos, gravity) / g)  # probe height along -g (z for g = -z)
+            p = analytic.hydrostatic_pressure(height, depth=depth, rho0=rho0, g=g, bed=bed)
+            values = np.full(t.shape, float(p))
+            inputs = {"depth": depth, "bed": bed, "rho0": rho0, "g": g, "z": height}
+    else:
+        width = _length(a, "width", parameters, where)
+        wall = _length(a, "wall", parameters, where, default=0.0)
+        axis = a.get("axis", "z")
+        comp = sim.get("component", "x")
+        if str(cfg.get("viscosity", "laminar")) != "laminar" or "nu" not in cfg:
+            raise LabSpecError(
+                f"{where}: needs laminar viscosity nu in the run's /config (has viscosity "
+                f"{cfg.get('viscosity')!r})"
+            )
+        nu = float(cfg["nu"])
+        force = float(gravity[_AXES.index(comp)])
+        terms = int(a.get("terms", analytic.POISEUILLE_TERMS))
+        z = float(pos[_AXES.index(axis)])
+        try:
+            values = analytic.poiseuille_transient_morris1997(
+                z, t, force=force, nu=nu, width=width, wall=wall, terms=terms
+            )
+        except ValueError as exc:
+            raise LabSpecError(f"{where}: {exc}") from None
+        inputs = {
+            "force": force, "nu": nu, "width": width, "wall": wall, "axis": axis, "z": z,
+            "terms": terms,
+            "truncation_bound": analytic.poiseuille_truncation_bound(
+                force=force, nu=nu, width=width, terms=terms
+            ),
+        }  # fmt: skip
+    da = xr.DataArray(
+        np.asarray(values, float),
+        dims="time",
+        coords={"time": ("time", t, {"units": "s", "long_name": "time"})},
+        attrs={"units": info["units"], "long_name": info["quantity"]},
+    )
+    return da, {
+        "reference": ref,
+        "title": info["title"],
+        "citation": info["citation"],
+        "inputs": inputs,
+    }
+
+
+def compute_comparison(
+    source: Results | xr.Dataset,
+    comparison: dict,
+    *,
+    parameters: dict | None = None,
+    config: dict | None = None,
+) -> dict[str, Any]:
+    """Metrics of one comparison (see metrics.compare_series / front_error /
+    analytic_error)."""
     name = comparison["name"]
     sim = simulated_series(source, comparison["sim"])
+    if "analytic" in comparison:
+        ref, info = analytic_series(
+            source, comparison, sim["time"].values, parameters=parameters, config=config
+        )
+        window = comparison.get("window")
+        out = analytic_error(
+            sim,
+            ref,
+            window=tuple(window) if window else None,
+            names=(f"{name}: simulation ({_source_name(source)})", f"analytic {info['title']}"),
+        )
+        out["units"] = ref.attrs["units"]
+        out["reference"] = info["reference"]
+        out["citation"] = info["citation"]
+        out["reference_inputs"] = info["inputs"]
+        return out
     lab, band, ds = lab_series(comparison["lab"])
     names = (f"{name}: simulation ({_source_name(source)})", f"lab set {ds.attrs['title']}")
     if comparison["sim"]["quantity"] == "front":
@@ -240,12 +470,21 @@ def compute_comparison(source: Results | xr.Dataset, comparison: dict) -> dict[s
     return out
 
 
-def compute_run_metrics(results_path: str | os.PathLike, lab_spec: dict) -> dict[str, Any]:
+def compute_run_metrics(
+    results_path: str | os.PathLike,
+    lab_spec: dict,
+    *,
+    parameters: dict | None = None,
+    config: dict | None = None,
+) -> dict[str, Any]:
     """Metrics of one run against every comparison of ``lab_spec`` (JSON-ready).
 
     ``results_path``: results.h5, or probes.nc (then no ``front`` comparison). Returns
     ``{"schema", "schema_version", "source", "provenance": {code_version, backend,
     device, case_sha256, wall_time, ...}, "comparisons": {name: {metric: value}}}``.
+    ``parameters`` (the run's scene parameters, params.json ``parameters``) resolve the
+    parameter names of analytic comparisons; ``config`` (params.json ``config``) stands in
+    for /config when the source (probes.nc) has none.
     """
     comps = check_lab_spec(lab_spec)
     source = open_source(results_path)
@@ -259,7 +498,10 @@ def compute_run_metrics(results_path: str | os.PathLike, lab_spec: dict) -> dict
             prov = {
                 k.removeprefix("hydrosph_"): v for k, v in prov.items() if k.startswith("hydrosph_")
             }
-        results = {c["name"]: compute_comparison(source, c) for c in comps}
+        results = {
+            c["name"]: compute_comparison(source, c, parameters=parameters, config=config)
+            for c in comps
+        }
     finally:
         if isinstance(source, Results):
             source.close()
@@ -274,11 +516,16 @@ def compute_run_metrics(results_path: str | os.PathLike, lab_spec: dict) -> dict
 
 
 def write_run_metrics(
-    results_path: str | os.PathLike, lab_spec: dict, out_path: str | os.PathLike
+    results_path: str | os.PathLike,
+    lab_spec: dict,
+    out_path: str | os.PathLike,
+    *,
+    parameters: dict | None = None,
+    config: dict | None = None,
 ) -> Path:
     """compute_run_metrics written as JSON to ``out_path`` (temporary name + rename)."""
     out = Path(out_path)
-    data = compute_run_metrics(results_path, lab_spec)
+    data = compute_run_metrics(results_path, lab_spec, parameters=parameters, config=config)
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=out.name + ".", suffix=".part")
     try:
         with os.fdopen(fd, "w") as f:

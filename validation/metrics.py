@@ -228,3 +228,54 @@ def front_error(
         "t_start": float(lab_["time"][0]),
         "t_end": float(lab_["time"][-1]),
     }
+
+
+def analytic_error(
+    sim: xr.DataArray,
+    reference: xr.DataArray,
+    *,
+    window: tuple[float, float] | None = None,
+    names: tuple[str, str] = ("simulation", "analytic reference"),
+) -> dict[str, float]:
+    """Errors of a simulated series against an exact solution evaluated at the
+    simulation's own sample times (no interpolation): over the N samples with t in
+    ``window`` (all when None), ``rmse``, ``bias`` = mean(s - r), ``max_abs_error`` =
+    max |s - r|, ``relative_rmse`` = rmse / max |r| (``reference_scale`` = max |r|, the
+    normaliser; a constant reference, as in hydrostatics, has no range for nrmse), and
+    ``n_samples``, ``t_start``, ``t_end``."""
+    t = sim["time"].values
+    if reference.sizes.get("time") != t.size or not np.array_equal(reference["time"].values, t):
+        raise ValueError(f"{names[1]}: not evaluated at the sample times of {names[0]}")
+    keep = np.ones(t.size, bool)
+    if window is not None:
+        keep = (t >= window[0]) & (t <= window[1])
+    if int(keep.sum()) < 2:
+        win = f" inside the window [{window[0]:g}, {window[1]:g}] s" if window else ""
+        rng = f"[{t.min():g}, {t.max():g}] s" if t.size else "no samples"
+        raise TimeOverlapError(
+            f"{names[0]}: fewer than 2 samples{win} (the simulation covers {rng})"
+        )
+    s = sim.values[keep]
+    r = reference.values[keep]
+    try:
+        _finite(f"{names[0]}", s)
+        _finite(f"{names[1]}", r)
+    except ValueError as exc:
+        raise ValueError(f"{exc} (within [{t[keep][0]:g}, {t[keep][-1]:g}] s)") from None
+    scale = float(np.max(np.abs(r)))
+    if scale == 0.0:
+        raise ValueError(
+            f"{names[1]} is 0 over [{t[keep][0]:g}, {t[keep][-1]:g}] s: no relative error "
+            "(a probe out of the water, or a window at the start of a start-up flow)"
+        )
+    e = rmse(s, r)
+    return {
+        "rmse": e,
+        "relative_rmse": e / scale,
+        "bias": bias(s, r),
+        "max_abs_error": float(np.max(np.abs(s - r))),
+        "reference_scale": scale,
+        "n_samples": int(s.size),
+        "t_start": float(t[keep][0]),
+        "t_end": float(t[keep][-1]),
+    }

@@ -1,10 +1,11 @@
 """The study report: ``reports/<study>/index.html`` + ``figures/*.png`` + ``summary.csv``.
 
 One self-contained page (inline CSS, no scripts, no network) with: the case, the
-parameters of every run, for each lab comparison a figure of all runs against the lab
-(with the lab's band) and a metric table, the ADV velocity field when asked for, speed
-against error over the sweep with the Pareto front, convergence with the fitted order,
-and the provenance of every number (code version, device, backend, run id, file).
+parameters of every run, for each comparison a figure of all runs against the lab (with
+the lab's band) or against the analytic reference (with the compared window shaded) and a
+metric table, the ADV velocity field when asked for, speed against error over the sweep
+with the Pareto front, convergence with the fitted order, and the provenance of every
+number (code version, device, backend, run id, file).
 
 Everything is checked before anything is written: a run whose file is missing, a probe
 the run or the lab set lacks, time ranges that do not overlap raise :class:`ReportError`
@@ -34,6 +35,7 @@ from hydrosph.postprocess.results import Results
 
 from .compare import (
     LabSpecError,
+    analytic_series,
     check_lab_spec,
     compute_run_metrics,
     lab_series,
@@ -116,6 +118,12 @@ def _check_runs(runs: Sequence[Mapping]) -> None:
                 raise ReportError(f"run {r['run_id']}: results/probes_nc file {src} does not exist")
 
 
+def _default_metric(c: Mapping) -> str:
+    if "analytic" in c:
+        return "relative_rmse"
+    return "rmse" if c["sim"]["quantity"] == "front" else "nrmse"
+
+
 def _error_key(comps: list[dict], error_metric: str | None) -> tuple[str, str]:
     if error_metric:
         name, _, metric = error_metric.partition(".")
@@ -126,7 +134,7 @@ def _error_key(comps: list[dict], error_metric: str | None) -> tuple[str, str]:
             )
         return name, metric
     first = comps[0]
-    return first["name"], "rmse" if first["sim"]["quantity"] == "front" else "nrmse"
+    return first["name"], _default_metric(first)
 
 
 def build_report(
@@ -156,6 +164,8 @@ def build_report(
     # ---- gather every number first: nothing is written if anything is missing
     metrics: dict[str, Mapping] = {}
     series: dict[str, dict[str, xr.DataArray]] = {c["name"]: {} for c in comps}
+    # analytic comparisons: each run's reference at its own probe times, and its inputs
+    refs: dict[str, dict[str, tuple[xr.DataArray, dict]]] = {c["name"]: {} for c in comps}
     provenance: dict[str, dict] = {}
     vfield = None
     for r in ok:
@@ -166,7 +176,9 @@ def build_report(
                 m = dict(r["metrics"])
                 m_origin = "given (metrics.json)"
             else:
-                m = compute_run_metrics(src_path, dict(lab_spec))
+                m = compute_run_metrics(
+                    src_path, dict(lab_spec), parameters=r.get("parameters"), config=r.get("config")
+                )
                 m_origin = "computed by build_report"
             cm = _comparisons_of(m)
             missing = [c["name"] for c in comps if c["name"] not in cm]
@@ -179,7 +191,13 @@ def build_report(
             source = open_source(src_path)
             try:
                 for c in comps:
-                    series[c["name"]][rid] = simulated_series(source, c["sim"]).load()
+                    da = simulated_series(source, c["sim"]).load()
+                    series[c["name"]][rid] = da
+                    if "analytic" in c:
+                        refs[c["name"]][rid] = analytic_series(
+                            source, c, da["time"].values,
+                            parameters=r.get("parameters"), config=r.get("config"),
+                        )  # fmt: skip
                 if velocity_field is not None and vfield is None:
                     vfield = _velocity_field(source, velocity_field, rid)
                 file_attrs = dict(source.attrs)
@@ -204,6 +222,9 @@ def build_report(
         }
     labs = {}
     for c in comps:
+        if "analytic" in c:
+            labs[c["name"]] = _analytic_lab(c, refs[c["name"]])
+            continue
         try:
             labs[c["name"]] = lab_series(c["lab"])
         except (LabSpecError, OSError) as exc:
@@ -233,6 +254,31 @@ def build_report(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out_dir / "index.html"
+
+
+def _analytic_lab(c: Mapping, refs: Mapping[str, tuple[xr.DataArray, dict]]):
+    """(reference, None, Dataset with title/citation/source_files attrs) for the figure
+    and the case table; the first run's reference, and ``others``: the references of runs
+    whose inputs differ from it (a sweep over a physical parameter), drawn as well."""
+    a = c["analytic"]
+    info = {"title": a["reference"], "citation": "", "inputs": {}}
+    ref = None
+    others: dict[str, xr.DataArray] = {}
+    for rid, (da, inf) in refs.items():
+        if ref is None:
+            ref, info = da, inf
+        elif inf["inputs"] != info["inputs"]:
+            others[rid] = da
+    ds = xr.Dataset(
+        attrs={
+            "title": f"analytic: {info['title']}",
+            "citation": info["citation"],
+            "source_files": "hydrosph.validation.analytic." + a["reference"],
+            "inputs": ", ".join(f"{k} = {_fmt(v)}" for k, v in info["inputs"].items()),
+        }
+    )
+    ds.attrs["others"] = others  # not a netCDF attribute: this Dataset is never written
+    return ref, None, ds
 
 
 PROVENANCE_KEYS = ("wall_time", "device", "backend", "code_version")
@@ -303,7 +349,7 @@ def _page(
         '<section id="case"><h2>Case</h2>',
         f"<p>{html.escape(description)}</p>" if description else "",
         _table(
-            ["comparison", "simulated", "laboratory data", "citation", "source file"],
+            ["comparison", "simulated", "reference", "citation", "source"],
             [
                 [
                     c["name"],
@@ -356,19 +402,40 @@ def _page(
         )
     parts.append("</section>")
 
-    parts.append('<section id="comparisons"><h2>Laboratory comparisons</h2>')
+    n_analytic = sum("analytic" in c for c in comps)
+    heading = {0: "Laboratory comparisons", len(comps): "Analytic comparisons"}
+    parts.append(f'<section id="comparisons"><h2>{heading.get(n_analytic, "Comparisons")}</h2>')
     for c in comps:
         name = c["name"]
         lab, band, ds = labs[name]
         fname = f"compare_{_slug(name)}.png"
         is_front = c["sim"]["quantity"] == "front"
-        figures.timeseries_figure(
-            series[name], lab, band,
-            title=f"{name}: {ds.attrs['title'].split(',')[0]}",
-            lab_label=("laboratory" if band is None else "laboratory (median)"),
-            band_label=ds.attrs.get("band", "laboratory band"),
-            path=figdir / fname,
-        )  # fmt: skip
+        if lab is None:  # analytic, no ok run: nothing to draw against
+            parts.append(f"<h3>{html.escape(name)}</h3><p>No ok run.</p>")
+            continue
+        if "analytic" in c:
+            sims = dict(series[name])
+            for rid, da in ds.attrs["others"].items():
+                sims[f"analytic ({rid})"] = da
+            first = next(iter(series[name]))
+            fig = figures.timeseries_figure(
+                sims, lab, None, title=f"{name}: {ds.attrs['title']}",
+                lab_label="analytic" + (f" ({first})" if ds.attrs["others"] else ""),
+            )  # fmt: skip
+            window = c.get("window")
+            if window:
+                ax = fig.axes[0]
+                ax.axvspan(*window, color="tab:green", alpha=0.08, label="compared window")
+                ax.legend(fontsize="small")
+            fig.savefig(figdir / fname, dpi=figures.DPI)
+        else:
+            figures.timeseries_figure(
+                series[name], lab, band,
+                title=f"{name}: {ds.attrs['title'].split(',')[0]}",
+                lab_label=("laboratory" if band is None else "laboratory (median)"),
+                band_label=ds.attrs.get("band", "laboratory band"),
+                path=figdir / fname,
+            )  # fmt: skip
         keys = sorted({k for rid in metrics for k, v in metrics[rid][name].items()
                        if isinstance(v, int | float) and not isinstance(v, bool)})  # fmt: skip
         units = metrics[ok[0]["run_id"]][name].get("units", "") if ok else ""
@@ -380,6 +447,7 @@ def _page(
                 + (" (non-dimensional T, Z)" if is_front else ""),
             ),  # fmt: skip
             f'<p class="meta">units of errors: {html.escape(units)}</p>',
+            _analytic_note(c, ds, metrics, name),
             _table(
                 ["run id", *keys],
                 [[rid, *[metrics[rid][name].get(k, "") for k in keys]] for rid in metrics],
@@ -485,6 +553,23 @@ def _page(
         "</section></body></html>",
     ]
     return "\n".join(p for p in parts if p)
+
+
+def _analytic_note(c: Mapping, ds: xr.Dataset, metrics: Mapping, name: str) -> str:
+    """What an analytic comparison was evaluated with and over which times."""
+    if "analytic" not in c:
+        return ""
+    spans = sorted({(m[name]["t_start"], m[name]["t_end"]) for m in metrics.values() if name in m})
+    span = "; ".join(dict.fromkeys(f"{a:.4g}-{b:.4g} s" for a, b in spans))
+    window = c.get("window")
+    win = f"window [{window[0]:g}, {window[1]:g}] s" if window else "the whole record"
+    return (
+        '<p class="meta">Reference evaluated at each probe time with '
+        f"{html.escape(ds.attrs['inputs'])}"
+        f" (from the run's /config and parameters); errors over {html.escape(win)}, i.e. "
+        f"{html.escape(span)}; relative_rmse = rmse / reference_scale, reference_scale = "
+        "max |reference| over those samples.</p>"
+    )
 
 
 def _slug(name: str) -> str:

@@ -232,12 +232,87 @@ class LabSeries(Strict):
     band: tuple[str, str] | None = None
 
 
+class AnalyticRef(Strict):
+    """The exact side (``analytic``): a reference of hydrosph.validation.analytic.
+
+    Lengths are a number (m) or the name of a scene parameter in m; rho0, gravity and nu
+    are the run's /config.
+    """
+
+    reference: Literal[
+        "hydrostatic_pressure", "hydrostatic_level", "poiseuille_transient_morris1997"
+    ]
+    depth: Annotated[Length, Field(gt=0)] | str | None = Field(None, description="water depth H")
+    bed: Length | str | None = Field(None, description="z of the tank floor (default 0)")
+    width: Annotated[Length, Field(gt=0)] | str | None = Field(None, description="plate spacing d")
+    wall: Length | str | None = Field(None, description="z of the lower plate (default 0)")
+    axis: Literal["x", "y", "z"] | None = Field(None, description="across the plates (z)")
+    terms: int | None = Field(None, ge=1, le=100000, description="modes of the series")
+
+    @model_validator(mode="after")
+    def _fields_of_reference(self):
+        quantity, required, optional = ANALYTIC_REFERENCES[self.reference]
+        given = {k for k in ANALYTIC_FIELDS if getattr(self, k) is not None}
+        missing = sorted(required - given)
+        if missing:
+            raise ValueError(f"reference {self.reference!r} needs {', '.join(missing)}")
+        extra = sorted(given - required - optional)
+        if extra:
+            raise ValueError(
+                f"reference {self.reference!r} takes no {', '.join(extra)}; expected "
+                f"{', '.join(sorted(required | optional))}"
+            )
+        return self
+
+
+#: reference -> (the sim quantity it compares with, required fields, optional fields);
+#: the same table as hydrosph.validation.compare.ANALYTIC.
+ANALYTIC_REFERENCES = {
+    "hydrostatic_pressure": ("pressure", {"depth"}, {"bed"}),
+    "hydrostatic_level": ("level", {"depth"}, {"bed"}),
+    "poiseuille_transient_morris1997": ("velocity", {"width"}, {"wall", "axis", "terms"}),
+}
+ANALYTIC_FIELDS = ("depth", "bed", "width", "wall", "axis", "terms")
+
+
 class Comparison(Strict):
+    """One comparison: the simulated series against a lab data set or an exact solution."""
+
     name: str
     sim: SimSeries
-    lab: LabSeries
+    lab: LabSeries | None = None
+    analytic: AnalyticRef | None = None
     window: tuple[Time_, Time_] | None = None
     peak_mode: Literal["max", "min", "abs"] | None = None
+
+    @model_validator(mode="after")
+    def _one_reference(self):
+        if (self.lab is None) == (self.analytic is None):
+            raise ValueError(
+                "give exactly one of 'lab' (a laboratory data set) or 'analytic' (an exact "
+                f"solution: {', '.join(ANALYTIC_REFERENCES)})"
+            )
+        if self.analytic is not None:
+            ref = self.analytic.reference
+            quantity = ANALYTIC_REFERENCES[ref][0]
+            if self.sim.quantity != quantity:
+                raise ValueError(
+                    f"analytic reference {ref!r} compares sim.quantity {quantity!r}, not "
+                    f"{self.sim.quantity!r}"
+                )
+            if self.peak_mode is not None:
+                raise ValueError("peak_mode does not apply to an analytic comparison")
+            if quantity == "velocity":
+                comp = self.sim.component or "x"
+                if comp == "magnitude" or comp == (self.analytic.axis or "z"):
+                    raise ValueError(
+                        f"{ref!r} compares the velocity component along the driving force: "
+                        f"sim.component must be x, y or z and differ from analytic.axis "
+                        f"{self.analytic.axis or 'z'!r} (across the plates), not {comp!r}"
+                    )
+        if self.window is not None and self.window[1] <= self.window[0]:
+            raise ValueError(f"window: expected [t0, t1] with t1 > t0, got {list(self.window)}")
+        return self
 
 
 class LabData(Strict):
@@ -331,6 +406,44 @@ class Study(Strict):
                     f"parameter name {name!r}: expected an identifier not in {RESERVED_PARAMS}"
                 )
         return v
+
+    @model_validator(mode="after")
+    def _analytic_inputs(self):
+        """Parameter names in analytic comparisons exist and are lengths; the physics the
+        reference reads from /config is there (laminar nu, non-zero gravity)."""
+        problems = []
+        for i, c in enumerate(self.lab_data.comparisons):
+            a = c.analytic
+            if a is None:
+                continue
+            where = f"lab_data.comparisons[{i}] ({c.name}).analytic"
+            for k in ("depth", "bed", "width", "wall"):
+                v = getattr(a, k)
+                if isinstance(v, str):
+                    par = self.parameters.get(v)
+                    if par is None or par.units != "m":
+                        problems.append(
+                            f"{where}.{k} {v!r}: expected a length or the name of a parameter "
+                            f"in m (declared: {sorted(self.parameters)})"
+                        )
+            g = self.physics.gravity
+            if a.reference == "poiseuille_transient_morris1997":
+                if self.physics.viscosity != "laminar":
+                    problems.append(
+                        f"{where}: {a.reference!r} needs physics.viscosity laminar (with nu), "
+                        f"not {self.physics.viscosity!r}"
+                    )
+                comp = "xyz".index(c.sim.component or "x")
+                if g[comp] == 0:
+                    problems.append(
+                        f"{where}: {a.reference!r}: the driving force is physics.gravity along "
+                        f"sim.component {'xyz'[comp]!r}, which is 0"
+                    )
+            elif not any(g):
+                problems.append(f"{where}: {a.reference!r} needs a non-zero physics.gravity")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
 
     @model_validator(mode="after")
     def _depth_ref(self):

@@ -483,7 +483,13 @@ def stage_validate(run_dir: Path, params: dict, say) -> dict:
 
     spec = params.get("lab_spec") or {"comparisons": []}
     if spec["comparisons"]:
-        metrics = compute_run_metrics(run_dir / "results.h5", spec)
+        # the run's parameters and /config: what analytic references are evaluated with
+        metrics = compute_run_metrics(
+            run_dir / "results.h5",
+            spec,
+            parameters=params.get("parameters"),
+            config=params.get("config"),
+        )
     else:
         metrics = {"comparisons": {}, "note": "the study defines no lab comparison"}
     write_json(run_dir / "metrics.json", _jsonable(metrics))

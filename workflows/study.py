@@ -522,7 +522,8 @@ def check_files(loaded: LoadedStudy) -> None:
 
 
 def check_comparisons(loaded: LoadedStudy) -> list[str]:
-    """Each comparison's probe exists and its lab series loads (file, variable, sensor)."""
+    """Each comparison's probe exists and its lab series loads (file, variable, sensor);
+    an analytic comparison has no lab series."""
     problems: list[str] = []
     study = loaded.study
     comps = study.lab_data.comparisons
@@ -549,6 +550,8 @@ def check_comparisons(loaded: LoadedStudy) -> list[str]:
                 f"{where}: lab_data.comparisons[{i}] ({comp.name}): probe {comp.sim.probe!r} "
                 f"is not among the study's probes {sorted(names)}"
             )
+        if comp.lab is None:  # analytic: nothing to load (schema checked its inputs)
+            continue
         key = json.dumps(comp.lab.model_dump(mode="json"), sort_keys=True)
         if key not in loaded_sets:
             try:

@@ -1,0 +1,143 @@
+"""Analytic references: the exact solutions that the analytic studies are compared with.
+
+Each function is written once here and used by the run metrics (compare.py), the report
+and the tests. Inputs are SI; the physics (rho0, g, nu, F) is what the run's ``/config``
+says (compare.py reads it), the geometry (depth, plate spacing) what its parameters say.
+
+- :func:`hydrostatic_pressure` / :func:`hydrostatic_level`: water at rest,
+  p = rho0 |g| (H - z) (gauge pressure, 0 at the free surface), free surface at H.
+- :func:`poiseuille_transient_morris1997`: the start-up from rest of plane Poiseuille flow
+  between two fixed plates driven by a body force F, the Fourier series of Morris, Fox &
+  Zhu 1997 (J. Comput. Phys. 136:214-226, eq. 21); :func:`poiseuille_steady`, its limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Default number of modes of the Poiseuille series (odd k = 1, 3, ..., 2N - 1). The
+#: truncation error is below 2 u_max / (pi^3 N^2) at any t >= 0 (see below): 2.6e-7 u_max.
+POISEUILLE_TERMS = 500
+
+REFERENCES = {
+    "hydrostatic_pressure": {
+        "title": "hydrostatic pressure p = rho0 |g| (H - z)",
+        "citation": "hydrostatics: p = rho0 |g| (H - z) below the free surface z = H, 0 above",
+        "quantity": "pressure",
+        "units": "Pa",
+    },
+    "hydrostatic_level": {
+        "title": "free surface at rest, level = bed + H",
+        "citation": "hydrostatics: the free surface of water at rest stays at z = bed + H",
+        "quantity": "level",
+        "units": "m",
+    },
+    "poiseuille_transient_morris1997": {
+        "title": "start-up of plane Poiseuille flow (series solution)",
+        "citation": (
+            "Morris, J. P., Fox, P. J. & Zhu, Y. 1997, Modeling low Reynolds number "
+            "incompressible flows using SPH, J. Comput. Phys. 136, 214-226, eq. 21"
+        ),
+        "quantity": "velocity",
+        "units": "m/s",
+    },
+}
+
+
+def hydrostatic_pressure(z, *, depth: float, rho0: float, g: float, bed: float = 0.0):
+    """Hydrostatic gauge pressure [Pa] at height(s) ``z`` [m] (along -g).
+
+    p = rho0 |g| (bed + depth - z) below the free surface z = bed + depth, and 0 above it
+    (a probe out of the water reads 0 Pa: the solver's pressure is gauge pressure, 0 at
+    rho0). ``g`` is the magnitude of gravity (its sign is ignored).
+    """
+    z = np.asarray(z, float)
+    if depth <= 0 or rho0 <= 0:
+        raise ValueError(f"hydrostatic_pressure: need depth > 0, rho0 > 0 (got {depth}, {rho0})")
+    return rho0 * abs(g) * np.maximum(bed + depth - z, 0.0)
+
+
+def hydrostatic_level(*, depth: float, bed: float = 0.0) -> float:
+    """Free-surface level [m] of water of depth ``depth`` at rest on a bed at ``bed``."""
+    if depth <= 0:
+        raise ValueError(f"hydrostatic_level: need depth > 0 (got {depth})")
+    return float(bed + depth)
+
+
+def poiseuille_steady(z, *, force: float, nu: float, width: float, wall: float = 0.0):
+    """Steady plane Poiseuille profile u(z) = F / (2 nu) y (d - y), y = z - wall, for
+    0 <= y <= d (0 outside the channel). ``force`` F is the body force per unit mass
+    [m/s2] along the flow; the sign of u is that of F."""
+    _check_poiseuille(nu, width)
+    y = np.asarray(z, float) - wall
+    inside = (y >= 0) & (y <= width)
+    return np.where(inside, force / (2.0 * nu) * y * (width - y), 0.0)
+
+
+def poiseuille_transient_morris1997(
+    z,
+    t,
+    *,
+    force: float,
+    nu: float,
+    width: float,
+    wall: float = 0.0,
+    terms: int = POISEUILLE_TERMS,
+):
+    """Velocity u(z, t) [m/s] of plane Poiseuille flow started from rest at t = 0.
+
+    Fluid between fixed plates at y = 0 and y = d (y = z - wall, d = ``width``), driven
+    by a body force F (``force``, m/s2) along the plates, kinematic viscosity ``nu``.
+    Morris, Fox & Zhu 1997 (J. Comput. Phys. 136:214), eq. 21, the series solution:
+
+        u(y, t) = F/(2 nu) y (d - y)
+                  - sum_{n>=0} 4 F d^2 / (nu pi^3 (2n+1)^3) sin((2n+1) pi y / d)
+                                exp(-(2n+1)^2 pi^2 nu t / d^2)
+
+    Morris et al. print it with the opposite overall sign, v_x = F/(2 nu) y (y - d) +
+    sum(...), i.e. for flow along -x; here u has the sign of F, as in the solver, whose
+    body force is ``/config gravity``. The coefficients 4 F d^2 / (nu pi^3 k^3), k odd,
+    are the sine series of F/(2 nu) y (d - y), so u = 0 at t = 0 and u -> the steady
+    parabola (:func:`poiseuille_steady`) as t -> infinity; the slowest mode decays with
+    the viscous time d^2 / (pi^2 nu).
+
+    ``terms`` N modes (k = 1, 3, ..., 2N - 1). Truncation error: each mode is at most
+    32 u_max / (pi^3 k^3) with u_max = F d^2 / (8 nu), and sum_{k >= 2N+1, odd} k^-3 <=
+    1 / (16 N^2), so |error| <= 2 u_max / (pi^3 N^2) (2.6e-7 u_max for N = 500), at
+    t = 0 where it is largest. ``z`` and ``t`` broadcast against each other (e.g. z of
+    shape (M,) and t of shape (T, 1) give (T, M)); t < 0 is refused.
+    """
+    _check_poiseuille(nu, width)
+    if int(terms) < 1:
+        raise ValueError(f"poiseuille_transient_morris1997: terms must be >= 1, got {terms}")
+    z, t = np.broadcast_arrays(np.asarray(z, float), np.asarray(t, float))
+    if np.any(t < 0):
+        raise ValueError("poiseuille_transient_morris1997: t must be >= 0 (start-up at t = 0)")
+    y = z - wall
+    k = 2.0 * np.arange(int(terms)) + 1.0  # odd wave numbers 2n + 1
+    d = float(width)
+    out = poiseuille_steady(z, force=force, nu=nu, width=width, wall=wall)
+    inside = (y >= 0) & (y <= d)
+    # one mode at a time: memory stays that of the output, whatever the number of terms
+    decay_rate = np.pi**2 * nu / d**2
+    series = np.zeros_like(out)
+    for kk in k:
+        decay = np.exp(-(kk**2) * decay_rate * t)
+        if not np.any(decay > 1e-300):
+            break  # every later mode decays faster still
+        series += 4.0 * force * d**2 / (nu * np.pi**3 * kk**3) * np.sin(kk * np.pi * y / d) * decay
+    return np.where(inside, out - series, 0.0)
+
+
+def poiseuille_truncation_bound(*, force: float, nu: float, width: float, terms: int) -> float:
+    """Upper bound of |series truncation error| [m/s] of :func:`poiseuille_transient_morris1997`
+    with ``terms`` modes: 2 u_max / (pi^3 N^2), u_max = |F| d^2 / (8 nu)."""
+    u_max = abs(force) * width**2 / (8.0 * nu)
+    return 2.0 * u_max / (np.pi**3 * int(terms) ** 2)
+
+
+def _check_poiseuille(nu: float, width: float) -> None:
+    if not nu > 0:
+        raise ValueError(f"Poiseuille reference: need nu > 0 (laminar viscosity), got {nu}")
+    if not width > 0:
+        raise ValueError(f"Poiseuille reference: need a plate spacing width > 0, got {width}")
