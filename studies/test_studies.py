@@ -1,5 +1,6 @@
 """Every study: its file loads in every profile, it runs one solver step (smoke), and the
-quick profiles of dambreak and koshizuka run end to end to a report.
+quick profiles of dambreak, koshizuka, hydrostatic and poiseuille run end to end to a
+report (the last two against analytic references).
 
 The solver is $HYDROSPH_SOLVER or build/cpu/hydrosph-solve (``make test`` builds it);
 tests that need it skip, saying so, when it is missing. A study that needs solver
@@ -152,6 +153,41 @@ def test_dambreak_quick_end_to_end(tmp_path):
 def test_koshizuka_quick_end_to_end(tmp_path):
     page, metrics = _end_to_end("koshizuka", tmp_path)
     assert "front" in metrics["comparisons"]
+
+
+def test_hydrostatic_quick_end_to_end(tmp_path):
+    """dp = H/20, 4 s: pressure after settling (3-4 s) against rho0 |g| (H - z), level
+    against H. Tolerances are regression bounds on this coarse run, not accuracy claims:
+    measured on the CPU backend at 6250992, P10 relative RMSE 0.0054 and level RMSE 1.0 mm
+    (dp/25); asserted < 0.05 (the H/10..H/40 runs give 0.004-0.04 over 3-4 s) and
+    < dp / 4 (the gauge interpolates the surface within a fraction of dp). About 10 s of
+    solver time on 2 cores."""
+    page, metrics = _end_to_end("hydrostatic", tmp_path)
+    c = metrics["comparisons"]
+    assert set(c) == {"P10", "P25", "P40", "G"}
+    assert "<h2>Analytic comparisons</h2>" in page and "window [3, 1000] s" in page
+    p10 = c["P10"]
+    assert p10["reference"] == "hydrostatic_pressure" and p10["t_start"] >= 3.0
+    assert p10["reference_inputs"]["depth"] == 0.5 and p10["reference_inputs"]["rho0"] == 1000.0
+    assert p10["relative_rmse"] < 0.05, p10
+    assert c["G"]["rmse"] < 0.025 / 4, c["G"]
+
+
+def test_poiseuille_quick_end_to_end(tmp_path):
+    """dp = d/20, 0.5 s (five viscous times): the x velocity at U05..U95 at every probe
+    time against Morris et al. 1997 eq. 21. Measured on the CPU backend at 6250992:
+    centreline relative RMSE 0.096 (the SPH flow runs faster than the series, by 14 % at
+    steady state: the dynamic-boundary wall acts about 0.7 dp beyond z = 0 and d); asserted
+    < 0.15 and symmetric across the channel (U05/U95, U25/U75 within 1 %). About a second
+    of solver time."""
+    page, metrics = _end_to_end("poiseuille", tmp_path)
+    c = metrics["comparisons"]
+    assert set(c) == {"U05", "U25", "U50", "U75", "U95"}
+    assert "Morris" in page and "convergence" in page
+    assert c["U50"]["t_start"] == 0.0 and c["U50"]["n_samples"] == 51
+    assert c["U50"]["relative_rmse"] < 0.15, c["U50"]
+    for a, b in (("U05", "U95"), ("U25", "U75")):
+        assert abs(c[a]["rmse"] - c[b]["rmse"]) <= 0.01 * c[a]["rmse"]
 
 
 __all__ = ["Path"]

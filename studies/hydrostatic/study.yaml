@@ -5,9 +5,9 @@ description: >
   Water of depth H at rest in a closed-bottom 2D tank W wide; released from a uniform
   density (rho0 everywhere), it settles to the hydrostatic pressure under gravity.
 validates: >
-  After the settling time the pressure at the probes P10, P25, P40 (z = 0.1, 0.25,
-  0.4 m) against rho0 |g| (H - z), the level at gauge G against H, and mass
-  conservation; the sweep over dp gives the order of convergence.
+  After the settling time (errors over t = 3 s to the end) the pressure at the probes
+  P10, P25, P40 (z = 0.1, 0.25, 0.4 m) against rho0 |g| (H - z) and the level at gauge G
+  against H; the sweep over dp gives the order of convergence.
 dimension: 2
 
 parameters:
@@ -39,7 +39,7 @@ physics:
   integrator: predictor_corrector
 
 time:
-  end: 2.0               # s; several acoustic periods H/c0 and gravity waves damped
+  end: 6.0               # s; the settling oscillation damped (see the comparisons' window)
   output_interval: 0.5
   probe_interval: 0.01
 
@@ -51,9 +51,36 @@ probes:
     P25: [0.25, 0.0, 0.25]
     P40: [0.25, 0.0, 0.40]
 
-# No lab_data.comparisons: hydrosph.validation has no analytic reference for this case
-# yet (its comparisons load lab data sets), so the runs end with probes.nc and
-# metrics.json without comparisons, and there is no report.
+# Analytic comparisons (hydrosph.validation.analytic): the pressure at each point probe
+# against p = rho0 |g| (H - z) and the level at G against H, with H = water_depth (the
+# run's parameter), rho0 and g from the run's /config, z the probe's position. Only after
+# the settling time: released from uniform density, the column oscillates and the
+# oscillation is damped more slowly the finer dp (artificial viscosity ~ alpha h c0);
+# measured on the CPU: within ~1 % of rho0 g (H - z) from t = 1.2 s at dp = H/10, 2 s at
+# H/20, 3 s at H/40. So the errors are taken over t in [3 s, end]
+# (quick: [3, 4] s; full: [3, 6] s).
+lab_data:
+  comparisons:
+    - name: P10
+      sim: {quantity: pressure, probe: P10}
+      analytic: {reference: hydrostatic_pressure, depth: water_depth}
+      window: [3.0, 1000.0]
+    - name: P25
+      sim: {quantity: pressure, probe: P25}
+      analytic: {reference: hydrostatic_pressure, depth: water_depth}
+      window: [3.0, 1000.0]
+    - name: P40
+      sim: {quantity: pressure, probe: P40}
+      analytic: {reference: hydrostatic_pressure, depth: water_depth}
+      window: [3.0, 1000.0]
+    - name: G
+      sim: {quantity: level, probe: G}
+      analytic: {reference: hydrostatic_level, depth: water_depth}
+      window: [3.0, 1000.0]
+
+report:
+  # deepest probe: RMS pressure error after settling, relative to rho0 g (H - z) there
+  error_metric: P10.relative_rmse
 
 sweep:
   grid:
@@ -61,14 +88,16 @@ sweep:
 
 profiles:
   quick:
-    note: "Quick profile: dp = H/20 = 25 mm (about 400 water particles), 1 s, CPU."
+    note: >
+      Quick profile: dp = H/20 = 25 mm (about 400 water particles), 4 s (errors over
+      3-4 s, after settling), CPU; sweep dp {H/10, H/20, H/40}.
     backend: cpu
     physics: {dp: 0.025}
-    time: {end: 1.0}
+    time: {end: 4.0}
     sweep:
       grid:
-        physics.dp: [0.05, 0.025]
+        physics.dp: [0.05, 0.025, 0.0125]
   full:
-    note: "Full profile: dp = H/80 = 6.25 mm, 2 s."
+    note: "Full profile: dp = H/80 = 6.25 mm, 6 s (errors over 3-6 s)."
     backend: auto
     physics: {dp: 0.00625}

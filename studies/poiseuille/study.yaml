@@ -50,8 +50,32 @@ probes:
     U75: [0.0005, 0.0, 0.00075]
     U95: [0.0005, 0.0, 0.00095]
 
-# No lab_data.comparisons: hydrosph.validation has no analytic reference for this case
-# yet, so the runs end with probes.nc and metrics.json without comparisons, no report.
+# Analytic comparisons (hydrosph.validation.analytic.poiseuille_transient_morris1997):
+# the x velocity at each point probe against Morris et al. 1997 eq. 21 at every probe
+# time from t = 0 (the start-up and the steady state). F = physics.gravity x, nu = nu
+# and the plate spacing d = channel_width come from each run's /config and parameters;
+# the lower plate is at z = 0 (scene.py: boundary layers below z = 0, fluid from 0 to d).
+lab_data:
+  comparisons:
+    - name: U05
+      sim: {quantity: velocity, probe: U05, component: x}
+      analytic: {reference: poiseuille_transient_morris1997, width: channel_width, wall: 0.0}
+    - name: U25
+      sim: {quantity: velocity, probe: U25, component: x}
+      analytic: {reference: poiseuille_transient_morris1997, width: channel_width, wall: 0.0}
+    - name: U50
+      sim: {quantity: velocity, probe: U50, component: x}
+      analytic: {reference: poiseuille_transient_morris1997, width: channel_width, wall: 0.0}
+    - name: U75
+      sim: {quantity: velocity, probe: U75, component: x}
+      analytic: {reference: poiseuille_transient_morris1997, width: channel_width, wall: 0.0}
+    - name: U95
+      sim: {quantity: velocity, probe: U95, component: x}
+      analytic: {reference: poiseuille_transient_morris1997, width: channel_width, wall: 0.0}
+
+report:
+  # centreline: RMS error over the whole start-up, relative to the steady u_max there
+  error_metric: U50.relative_rmse
 
 sweep:
   grid:
@@ -59,13 +83,15 @@ sweep:
 
 profiles:
   quick:
-    note: "Quick profile: dp = d/20 = 50 um (400 fluid particles), 0.5 s, CPU."
+    note: >
+      Quick profile: dp = d/20 = 50 um (400 fluid particles), 0.5 s (five viscous times
+      d^2/(pi^2 nu): steady), CPU; sweep dp {d/10, d/20, d/40}.
     backend: cpu
     physics: {dp: 5.0e-5}
     time: {end: 0.5}
     sweep:
       grid:
-        physics.dp: [1.0e-4, 5.0e-5]
+        physics.dp: [1.0e-4, 5.0e-5, 2.5e-5]
   full:
     note: "Full profile: dp = d/80, 1 s."
     backend: auto
