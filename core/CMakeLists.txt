@@ -34,6 +34,11 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 # SHA-256 of the case file (provenance, restart check) through OpenSSL's libcrypto; where
 # its headers are missing (seen on some GPU images) a labelled FNV-1a digest stands in.
 find_package(OpenSSL COMPONENTS Crypto)
+# Open MPI for runs over several GPUs (issue: many GPUs); without it the solver is one rank.
+option(HYDROSPH_MPI "build with MPI when it is found" ON)
+if(HYDROSPH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
 
 # Code version for provenance (results.h5 attribute code_version).
 execute_process(COMMAND git describe --always --dirty --tags
@@ -53,7 +58,17 @@ add_library(hydrosph_core STATIC
   src/solver/open_boundary_setup.cpp
   src/solver/solver_cpu.cpp
   src/solver/runner.cpp
+  src/parallel/serial_comm.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+if(HYDROSPH_MPI AND MPI_CXX_FOUND)
+  target_sources(hydrosph_core PRIVATE src/parallel/mpi_comm.cpp)
+  target_link_libraries(hydrosph_core PUBLIC MPI::MPI_CXX)
+else()
+  target_sources(hydrosph_core PRIVATE src/parallel/no_mpi.cpp)
+  if(HYDROSPH_MPI)
+    message(WARNING "MPI not found: hydrosph-solve runs as one rank")
+  endif()
+endif()
 if(HYDROSPH_CUDA)
   target_sources(hydrosph_core PRIVATE src/solver/solver_cuda.cu)
   target_link_libraries(hydrosph_core PUBLIC CUDA::cudart)

@@ -2,9 +2,12 @@
 //   hydrosph-solve CASE.h5 [-o results.h5] [--backend auto|cpu|cuda] [--device N]
 //                  [--restart checkpoint.h5] [--check] [--quiet] [--threads N] [--max-steps N]
 // Exit codes: 0 done, 2 bad input, 3 blow-up, 4 resources (memory, device), 1 other.
+// Under mpirun (one rank per GPU) the ranks split the domain in slabs; a failure that
+// only one rank sees ends the whole job (MPI_Abort) with that rank's message.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "hydrosph/solver.h"
@@ -38,7 +41,25 @@ long long parse_int(const std::string& opt, const char* v) {
 
 }  // namespace
 
+// MPI is started only under a launcher (mpirun sets these), so a plain run pays nothing.
+bool launched_by_mpirun() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
+    if (std::getenv(v)) return true;
+  return false;
+}
+
 int main(int argc, char** argv) {
+  std::unique_ptr<Comm> comm;
+  if (launched_by_mpirun()) comm = make_mpi_comm(&argc, &argv);
+  if (!comm) comm = make_serial_comm();
+  const int rank = comm->rank(), ranks = comm->size();
+  // Collective failures (every rank reads the same case, blow-ups are decided on reduced
+  // values) exit normally on every rank; anything else may be one rank's alone.
+  auto lonely = [&](int code, const char* what, const std::string& msg) {
+    std::fprintf(stderr, "hydrosph-solve: %s(rank %d of %d) %s\n", what, rank, ranks, msg.c_str());
+    if (ranks > 1) comm->abort(code);
+    return code;
+  };
   std::string case_path, output, backend = "auto", restart;
   bool check = false;
   RunOptions ro;
@@ -55,9 +76,9 @@ int main(int argc, char** argv) {
         return 0;
       } else if (a == "--features") {
         // Optional features this build provides (workflows check a study's needs against
-        // it). Not yet: moving_bodies mpi.
-        std::printf("lj_planes lj_boundary_particles sps_turbulence inlets outlets flow_sections%s\n",
-                    cuda_available() ? " cuda" : "");
+        // it). Not yet: moving_bodies.
+        std::printf("lj_planes lj_boundary_particles sps_turbulence inlets outlets flow_sections%s%s\n",
+                    mpi_built() ? " mpi" : "", cuda_available() ? " cuda" : "");
         return 0;
       } else if (a == "--version") {
         std::printf("hydrosph-solve %s\n", code_version().c_str());
@@ -80,7 +101,8 @@ int main(int argc, char** argv) {
     }
     Case c = read_case(case_path);
     if (check) {
-      std::printf("%s: valid (%zu particles, dimension %d)\n", case_path.c_str(), c.particles.size(),
+      if (rank == 0)
+        std::printf("%s: valid (%zu particles, dimension %d)\n", case_path.c_str(), c.particles.size(),
                   c.config.dimension);
       return 0;
     }
@@ -88,20 +110,24 @@ int main(int argc, char** argv) {
       output = (std::filesystem::path(case_path).parent_path() / "results.h5").string();
     ro.results_path = output;
     ro.restart_path = restart;
+    so.comm = comm.get();
     auto solver = make_solver(c, backend, so);
+    if (ranks > 1 && rank == 0 && !ro.quiet)
+      std::fprintf(stderr, "hydrosph-solve: %d ranks, slabs of cell layers; halo transport %s\n", ranks,
+                   comm->transport().c_str());
     run_case(c, *solver, ro);
     return 0;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "hydrosph-solve: error: %s\n", e.what());
+    if (rank == 0) std::fprintf(stderr, "hydrosph-solve: error: %s\n", e.what());
     return 2;
   } catch (const BlowUpError& e) {
-    std::fprintf(stderr, "hydrosph-solve: %s\n", e.what());
+    if (rank == 0) std::fprintf(stderr, "hydrosph-solve: %s\n", e.what());
     return 3;
   } catch (const ResourceError& e) {
-    std::fprintf(stderr, "hydrosph-solve: error: %s\n", e.what());
-    return 4;
+    if (ranks == 1) std::fprintf(stderr, "hydrosph-solve: error: %s\n", e.what());
+    return ranks == 1 ? 4 : lonely(4, "error: ", e.what());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "hydrosph-solve: internal error: %s\n", e.what());
-    return 1;
+    if (ranks == 1) std::fprintf(stderr, "hydrosph-solve: internal error: %s\n", e.what());
+    return ranks == 1 ? 1 : lonely(1, "internal error: ", e.what());
   }
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "hydrosph/case.h"
+#include "hydrosph/comm.h"
 
 namespace hydrosph {
 
@@ -18,6 +19,7 @@ struct HostState {
   std::vector<uint8_t> kind;     // N
   std::vector<int32_t> group;    // N
   std::vector<int32_t> id;       // N: row in case.h5
+  std::vector<int32_t> rank;     // N: owning MPI rank (empty in a one-rank run)
   size_t size() const { return density.size(); }
 };
 
@@ -54,13 +56,18 @@ class Solver {
   virtual void step(ProbeSample* sample) = 0;
   // Probes of the current state without advancing (costs one force evaluation).
   virtual ProbeSample sample_now() = 0;
+  // Collective over the ranks: rank 0 gets every rank's particles, the others nothing.
   virtual void download(HostState& out) = 0;
   virtual void restore(const HostState& state, const SolverClock& clock) = 0;
   virtual SolverClock clock() const = 0;
   // Non-zero after a stage produced a non-finite value or a particle left the domain.
   virtual unsigned error_flags() = 0;
   virtual double last_dt() const = 0;
-  virtual size_t particles() const = 0;  // live particles now
+  // Particles owned now, over all ranks (halo copies not counted).
+  virtual size_t particles() const = 0;
+  virtual int rank() const = 0;
+  virtual int ranks() const = 0;
+  virtual Comm& comm() = 0;
   virtual size_t peak_bytes() const = 0;
   virtual size_t bytes_per_particle() const = 0;
   virtual std::string backend() const = 0;
@@ -68,8 +75,9 @@ class Solver {
 };
 
 struct SolverOptions {
-  int device = 0;   // CUDA device ordinal
-  int threads = 0;  // OpenMP threads (0 = all)
+  int device = -1;       // CUDA device ordinal (-1: the node-local rank modulo the devices)
+  int threads = 0;       // OpenMP threads (0 = all)
+  Comm* comm = nullptr;  // the ranks of the run (null: one rank)
 };
 
 // Factories; make_cuda_solver throws ResourceError when built without CUDA or no device.

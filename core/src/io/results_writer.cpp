@@ -140,7 +140,7 @@ ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const
   h5::write_attr(f, "case_sha256", c.sha256);
   h5::write_attr(f, "backend", s.backend());
   h5::write_attr(f, "device", s.device());
-  h5::write_attr(f, "ranks", 1LL);
+  h5::write_attr(f, "ranks", (long long)s.ranks());
   h5::write_attr(f, "dimension", (long long)c.config.dimension);
   h5::write_attr(f, "title", c.config.title);
   h5::write_attr(f, "status", std::string("running"));
@@ -348,7 +348,7 @@ void ResultsWriter::fail(const std::string& why) {
 void write_checkpoint(const std::string& path, const Case& c, const HostState& s,
                       const SolverClock& k, long long probe_rows, long long frames,
                       double next_probe, double next_frame, double next_checkpoint,
-                      const std::string& backend) {
+                      const std::string& backend, int ranks) {
   const std::string tmp = path + ".part";
   {
     h5::Handle f = h5::create_file(tmp);
@@ -357,6 +357,7 @@ void write_checkpoint(const std::string& path, const Case& c, const HostState& s
     h5::write_attr(id, "schema_version", 1LL);
     h5::write_attr(id, "case_sha256", c.sha256);
     h5::write_attr(id, "backend", backend);
+    h5::write_attr(id, "ranks", (long long)ranks);
     h5::write_attr(id, "time", k.time);
     h5::write_attr(id, "step", k.step);
     h5::write_attr(id, "dt_next", k.dt_next);
@@ -378,6 +379,7 @@ void write_checkpoint(const std::string& path, const Case& c, const HostState& s
     h5::write_dataset(id, "kind", H5T_NATIVE_UINT8, s.kind.data(), {n});
     h5::write_dataset(id, "group", H5T_NATIVE_INT32, s.group.data(), {n});
     h5::write_dataset(id, "id", H5T_NATIVE_INT32, s.id.data(), {n});
+    if (!s.rank.empty()) h5::write_dataset(id, "rank", H5T_NATIVE_INT32, s.rank.data(), {n});
   }
   fs::rename(tmp, path);
 }
@@ -396,6 +398,7 @@ CheckpointData read_checkpoint(const std::string& path, const Case& c) {
     throw InputError(w + "was written for another case (case_sha256 " + sha + ", this case " +
                      c.sha256 + ")");
   d.backend = h5::read_attr_string(id, "backend", w + "backend");
+  d.ranks = h5::has_attr(id, "ranks") ? int(h5::read_attr_int(id, "ranks", w + "ranks")) : 1;
   d.clock.time = h5::read_attr_double(id, "time", w + "time");
   d.clock.step = h5::read_attr_int(id, "step", w + "step");
   d.clock.dt_next = h5::read_attr_double(id, "dt_next", w + "dt_next");
@@ -429,6 +432,10 @@ CheckpointData read_checkpoint(const std::string& path, const Case& c) {
   rd("kind", H5T_NATIVE_UINT8, s.kind.data());
   rd("group", H5T_NATIVE_INT32, s.group.data());
   rd("id", H5T_NATIVE_INT32, s.id.data());
+  if (h5::exists(id, "/rank")) {
+    s.rank.resize(n);
+    rd("rank", H5T_NATIVE_INT32, s.rank.data());
+  }
   return d;
 }
 

@@ -43,7 +43,7 @@ class ResultsWriter {
 void write_checkpoint(const std::string& path, const Case& c, const HostState& s,
                       const SolverClock& k, long long probe_rows, long long frames,
                       double next_probe, double next_frame, double next_checkpoint,
-                      const std::string& backend);
+                      const std::string& backend, int ranks);
 
 struct CheckpointData {
   HostState state;
@@ -51,6 +51,7 @@ struct CheckpointData {
   long long probe_rows = 0, frames = 0;
   double next_probe = 0, next_frame = 0, next_checkpoint = 0;
   std::string backend;
+  int ranks = 1;
 };
 CheckpointData read_checkpoint(const std::string& path, const Case& c);
 

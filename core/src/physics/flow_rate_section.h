@@ -27,8 +27,9 @@ struct SectionCrossing {
   const uint8_t* kind;
   SectionRect r;
   double period[3];  // > 0 along a periodic axis: a wrap is undone before the test
+  const uint8_t* halo;  // neighbour ranks' particles (or null): counted by their owners
   HYDROSPH_HD double operator()(uint32_t i) const {
-    if (kind[i] != kFluid) return 0.0;
+    if (kind[i] != kFluid || (halo && halo[i])) return 0.0;
     const double3v a = pos_old[i];
     double b[3] = {pos[i].x, pos[i].y, pos[i].z};
     const double av[3] = {a.x, a.y, a.z};

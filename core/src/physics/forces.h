@@ -34,6 +34,7 @@ struct ForcesArgs {
   uint32_t nplanes;
   uint32_t n;
   bool boundary_forces;  // also sum the fluid force on boundary particles (force probes)
+  const uint8_t* halo = nullptr;  // 1 = a neighbour rank's particle: neighbour only
 };
 
 template <int D, class Kernel, ViscosityType Visc, DiffusionType Diff>
@@ -64,6 +65,11 @@ struct ForcesEvaluator {
   }
 
   HYDROSPH_HD void operator()(uint32_t i) const {
+    if (a.halo && a.halo[i]) {  // its owner computes it; zeros keep dt and sums clean
+      a.ace[i] = float4v{0.f, 0.f, 0.f, 0.f};
+      a.dtterm[i] = float2v{0.f, 0.f};
+      return;
+    }
     if (a.kind[i] == kLjBoundary) return lj_particle(i);
     const float4v pi = a.poscell[i];
     const float4v vi = a.velrho[i];

@@ -29,7 +29,10 @@ struct StageArgs {
   uint32_t* error_flag;
   double dt;
   float rho0;
+  const uint8_t* halo = nullptr;  // 1 = a neighbour rank's particle: not integrated here
 };
+
+HYDROSPH_HD bool is_halo(const StageArgs& s, uint32_t i) { return s.halo && s.halo[i]; }
 
 HYDROSPH_HD bool finite4(const float4v& v) {
   return finite_hd(v.x) && finite_hd(v.y) && finite_hd(v.z) && finite_hd(v.w);
@@ -57,6 +60,7 @@ struct Predictor {
   CellGrid grid;
   bool move_with_predicted_velocity;  // true: predictor-corrector; false: symplectic
   HYDROSPH_HD void operator()(uint32_t i) const {
+    if (is_halo(s, i)) return;
     const float4v v0 = s.velrho_a[i];
     const float4v acc = s.ace[i];
     const float hdt = float(0.5 * s.dt);
@@ -83,6 +87,7 @@ struct CorrectorPC {
   StageArgs s;
   CellGrid grid;
   HYDROSPH_HD void operator()(uint32_t i) const {
+    if (is_halo(s, i)) return;
     const float4v v0 = s.velrho_a[i];
     const float4v acc = s.ace[i];
     const float dt = float(s.dt);
@@ -114,6 +119,7 @@ struct CorrectorSymplectic {
   StageArgs s;
   CellGrid grid;
   HYDROSPH_HD void operator()(uint32_t i) const {
+    if (is_halo(s, i)) return;
     const float4v v0 = s.velrho_a[i];
     const float4v acc = s.ace[i];
     const float rho_half = s.velrho_b[i].w;

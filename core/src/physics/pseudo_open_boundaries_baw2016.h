@@ -84,6 +84,7 @@ struct OpenBoundaryArgs {
   uint32_t* spawn;          // out: 1 where a copy is made (inlets only; may be null)
   uint32_t* deleted;        // counter of particles deleted this step
   uint32_t dead_key;        // the sort key of a deleted particle (ncells)
+  const uint8_t* halo;      // neighbour ranks' particles (or null): left alone
 };
 
 struct OpenBoundaryStage {
@@ -91,7 +92,7 @@ struct OpenBoundaryStage {
   OpenBoundaryZones zs;
   HYDROSPH_HD void operator()(uint32_t i) const {
     uint32_t flag = 0;
-    if (a.kind[i] == kFluid) {
+    if (a.kind[i] == kFluid && !(a.halo && a.halo[i])) {
       const double3v x = a.pos[i];
       bool gone = false;
       for (int k = 0; k < zs.noutlets && !gone; ++k) gone = in_box(zs.outlet[k].lo, zs.outlet[k].hi, x);

@@ -75,8 +75,15 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   std::unique_ptr<ResultsWriter> w;
   HostState st;
   const bool restart = !o.restart_path.empty();
+  // Under MPI every rank runs this loop (downloads and samples are collective); rank 0
+  // alone writes results and checkpoints and reports progress.
+  const bool root = s.rank() == 0, out = o.write_results;
+  const bool quiet = o.quiet || !root;
   if (restart) {
     CheckpointData cp = read_checkpoint(o.restart_path, c);
+    if (cp.ranks != s.ranks())
+      throw InputError(o.restart_path + ": written by a run of " + std::to_string(cp.ranks) +
+                       " rank(s); restart it on the same number (mpirun -np " + std::to_string(cp.ranks) + ")");
     if (cp.backend != s.backend())
       throw InputError(o.restart_path + ": written by the " + cp.backend + " backend; restart with --backend " +
                        cp.backend + " (bit-identical restart needs the same backend)");
@@ -84,8 +91,8 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
     next_probe = cp.next_probe;
     next_frame = cp.next_frame;
     next_cp = cp.next_checkpoint;
-    if (o.write_results) w = std::make_unique<ResultsWriter>(o.results_path, c, cp.probe_rows, cp.frames);
-  } else if (o.write_results) {
+    if (out && root) w = std::make_unique<ResultsWriter>(o.results_path, c, cp.probe_rows, cp.frames);
+  } else if (out && root) {
     w = std::make_unique<ResultsWriter>(o.results_path, c, s);
   }
   const auto t0 = Clock::now();
@@ -102,24 +109,25 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
     const SolverClock ck = s.clock();
     const std::string msg = locate_blow_up(c, st, ck.time, ck.step, reason);
     if (w) w->fail(msg);
-    throw BlowUpError(msg);
+    throw BlowUpError(root ? msg : "");
   };
   auto check_sample = [&](const ProbeSample& p) {
     const double worst = p.max_density_error * k.rho0;
     if (!std::isfinite(p.max_density_error) || !std::isfinite(p.max_speed))
       fail("non-finite density or velocity");
     if (k.rho0 + worst > k.rho_bounds[1] || k.rho0 - worst < k.rho_bounds[0]) {
-      s.download(st);
-      for (size_t i = 0; i < st.size(); ++i)
-        if (st.kind[i] == kFluid && (st.density[i] < k.rho_bounds[0] || st.density[i] > k.rho_bounds[1]))
-          fail("density out of rho_bounds");
+      s.download(st);  // collective; rank 0 holds the state and decides for all
+      int bad = 0;
+      for (size_t i = 0; i < st.size() && !bad; ++i)
+        bad = st.kind[i] == kFluid && (st.density[i] < k.rho_bounds[0] || st.density[i] > k.rho_bounds[1]);
+      if (s.comm().broadcast(bad)) fail("density out of rho_bounds");
     }
     if (p.max_speed > k.max_speed) fail("fluid speed above max_speed");
   };
 
-  if (!restart && w) {
+  if (!restart && out) {
     s.download(st);
-    w->write_frame(st, 0.0, 0);
+    if (w) w->write_frame(st, 0.0, 0);
     next_frame = 0;
     advance(next_frame, k.output_interval, 0.0);
   }
@@ -151,19 +159,20 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
       advance(next_probe, k.probe_interval, ps.time);
     }
     const SolverClock ck = s.clock();
-    if (w && ck.time >= next_frame * (1 - 1e-12) && ck.time < t_stop) {
+    if (out && ck.time >= next_frame * (1 - 1e-12) && ck.time < t_stop) {
       s.download(st);
-      w->write_frame(st, ck.time, ck.step);
+      if (w) w->write_frame(st, ck.time, ck.step);
       advance(next_frame, k.output_interval, ck.time);
     }
     if (ck.time >= next_cp * (1 - 1e-12) && ck.time < t_stop) {
       s.download(st);
       advance(next_cp, k.checkpoint_interval, ck.time);
-      write_checkpoint(checkpoint, c, st, ck, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
-                       next_frame, next_cp, s.backend());
+      if (root)
+        write_checkpoint(checkpoint, c, st, ck, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
+                         next_frame, next_cp, s.backend(), s.ranks());
     }
     const double wt = wall();
-    if (!o.quiet && wt - last_report >= (tty ? 1.0 : 10.0)) {
+    if (!quiet && wt - last_report >= (tty ? 1.0 : 10.0)) {
       last_report = wt;
       const double sps = double(ck.step - start.step) / wt;
       const double eta = (k.t_end - ck.time) / std::max(ck.time - start.time, 1e-300) * wt;
@@ -173,7 +182,7 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
       std::fflush(stderr);
     }
   }
-  if (tty && !o.quiet) std::fputc('\n', stderr);
+  if (tty && !quiet) std::fputc('\n', stderr);
   // Final state: checkpoint first (its row and frame counts exclude the end-of-run sample
   // and frame, so a restart from it continues exactly as the uninterrupted run), then
   // probes (if not sampled at this very time) and the last frame.
@@ -182,8 +191,9 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   check_sample(ps);
   if (s.error_flags() != 0) fail("non-finite state");
   s.download(st);
-  write_checkpoint(checkpoint, c, st, end, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
-                   next_frame, next_cp, s.backend());
+  if (root)
+    write_checkpoint(checkpoint, c, st, end, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
+                     next_frame, next_cp, s.backend(), s.ranks());
   if (w && end.time > last_sample_time) w->write_sample(ps, wall());
   if (w) w->write_frame(st, end.time, end.step);
   RunSummary r;
@@ -196,7 +206,7 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   r.step_wall_time = step_wall;
   r.peak_bytes = s.peak_bytes();
   if (w) w->finish(r);
-  if (!o.quiet) {
+  if (!quiet) {
     const double pe = r.step_wall_time > 0 ? 2 * r.particle_steps / r.step_wall_time : 0;
     std::fprintf(stderr,
                  "hydrosph-solve: %lld particles, %lld steps to t = %.6g s in %.3f s wall (%s, %s)\n"

@@ -9,6 +9,13 @@
 // first n_ are in use. A deleted particle keeps its row with the sort key ncells until the
 // next sort moves it behind the live ones (the compaction); copies made by an inlet are
 // appended behind n_. The counts come back to the host in one 8-byte copy per step.
+//
+// Under MPI (parallel/slabs.h) a rank holds the particles of its slab and, as halo rows,
+// copies of its neighbours' border particles. A step: stale halo rows and particles that
+// left the slab are marked deleted, migrants and fresh halo rows appended, one sort by
+// cell (compacting); after the predictor the halo rows get their owners' predicted
+// state; dt, error flags, probes and counts are reduced over the ranks. Halo data travel
+// through host buffers.
 #pragma once
 
 #include <algorithm>
@@ -28,6 +35,7 @@
 #include "solver/grid_setup.h"
 #include "solver/model_dispatch.h"
 #include "solver/open_boundary_setup.h"
+#include "parallel/slabs.h"
 
 namespace hydrosph {
 
@@ -66,7 +74,7 @@ struct Rebin {
 template <class B>
 class SolverImpl final : public Solver {
  public:
-  SolverImpl(const Case& c, const SolverOptions&)
+  SolverImpl(const Case& c, const SolverOptions& o)
       : case_(zones_of(c)),
         cfg_(c.config),
         probes_(c.probes),
@@ -79,6 +87,15 @@ class SolverImpl final : public Solver {
     n0_ = n_;
     cap_ = uint32_t(derived_capacity(c));
     open_ = c.inlets.size() + c.outlets.size() + c.probes.sections() > 0;
+    if (!o.comm) own_comm_ = make_serial_comm();
+    comm_ = o.comm ? o.comm : own_comm_.get();
+    multi_ = comm_->size() > 1;
+    if (multi_) {
+      // the halo holds every neighbour of an owned particle; twice that where a halo
+      // row's own neighbour sum (SPS stress, no-slip wall velocity) is read
+      slabs_ = make_slabs(c, grid_, comm_->size(), grid_.reach * (sps_ || no_slip_ ? 2 : 1));
+      cap_ = rank_capacity(c);
+    }
     if (open_) sections_ = make_sections(c);
     const size_t need = estimate_device_bytes(c);
     size_t avail = B::free_memory();
@@ -108,8 +125,28 @@ class SolverImpl final : public Solver {
     restore(s, SolverClock{});
   }
 
-  void restore(const HostState& s, const SolverClock& clock) override {
-    if (s.size() > cap_ || s.size() == 0)
+  // A rank's capacity: its share of the run's capacity with room for imbalance (the
+  // slabs were balanced at t = 0; water that flows between them moves the balance), plus
+  // the halo layers on both sides. A rank that outgrows it stops the run with a message.
+  uint32_t rank_capacity(const Case& c) const {
+    const size_t global = derived_capacity(c);
+    const int a = slabs_.axis, n = grid_.n[a];
+    std::vector<size_t> layer(size_t(n), 0);
+    for (size_t i = 0; i < c.particles.size(); ++i) {
+      const double v = c.particles.position[3 * i + size_t(a)] - grid_.origin[a];
+      ++layer[size_t(std::max(0, std::min(n - 1, int(v / double(grid_.cs[a])))))];
+    }
+    const size_t densest = *std::max_element(layer.begin(), layer.end());
+    const size_t share = 2 * (global + size_t(comm_->size()) - 1) / size_t(comm_->size());
+    return uint32_t(std::min(global + 2 * size_t(slabs_.halo) * densest * 2,
+                             share + 2 * size_t(slabs_.halo) * densest * 2));
+  }
+
+  void restore(const HostState& all, const SolverClock& clock) override {
+    HostState mine;
+    if (multi_) mine = rows_of_this_rank(all);
+    const HostState& s = multi_ ? mine : all;
+    if (s.size() > cap_ || (s.size() == 0 && !multi_))
       throw InputError("checkpoint: " + std::to_string(s.size()) + " particles, expected 1 to the capacity " +
                        std::to_string(cap_));
     if (clock.section_volume.size() != sections_.size() && clock.step > 0)
@@ -129,15 +166,20 @@ class SolverImpl final : public Solver {
     kind_.upload(s.kind.data(), n_);
     group_.upload(s.group.data(), n_);
     id_.upload(s.id.data(), n_);
+    if (multi_) B::fill_zero(halo_.data(), cap_);
+    n_halo_ = 0;
     B::fill_zero(flag_.data(), sizeof(uint32_t));
     B::for_each(n_, Rebin{pos_a_.data(), poscell_.data(), flag_.data(), grid_});
     clock_ = clock;
     clock_.section_volume.resize(sections_.size(), 0.0);
     B::synchronize();
+    count_global();
   }
 
   void step(ProbeSample* sample) override {
+    if (multi_) exchange_begin();
     sort_by_cell();
+    if (multi_) exchange_map();
     forces(velrho_a_);
     const double dt_star = time_step();
     if (sample) *sample = sample_probes();
@@ -154,8 +196,9 @@ class SolverImpl final : public Solver {
     if (sample) sample->dt = dt;
     StageArgs sa{pos_a_.data(), velrho_a_.data(), pos_b_.data(), velrho_b_.data(),
                  poscell_.data(), ace_.data(), kind_.data(), flag_.data(), dt,
-                 float(cfg_.rho0)};
+                 float(cfg_.rho0), multi_ ? halo_.data() : nullptr};
     B::for_each(n_, Predictor{sa, grid_, cfg_.integrator == IntegratorType::predictor_corrector});
+    if (multi_) exchange_predicted();
     forces(velrho_b_);
     const double dt_2star = cfg_.integrator == IntegratorType::predictor_corrector ? time_step() : 0;
     // x_n for the crossing tests of the open boundaries and sections (pos_spare_ is free
@@ -171,10 +214,13 @@ class SolverImpl final : public Solver {
     if (cfg_.integrator == IntegratorType::predictor_corrector)
       clock_.dt_next = std::min(dt_star, dt_2star);
     B::synchronize();
+    count_global();
   }
 
   ProbeSample sample_now() override {
+    if (multi_) exchange_begin();
     sort_by_cell();
+    if (multi_) exchange_map();
     forces(velrho_a_);
     const double dt = time_step();
     ProbeSample s = sample_probes();
@@ -184,6 +230,11 @@ class SolverImpl final : public Solver {
 
   void download(HostState& s) override {
     if (deleted_pending_) sort_by_cell();  // compact: deleted rows out
+    if (multi_) return gather_to_root(s);
+    download_local(s);
+  }
+
+  void download_local(HostState& s) {
     std::vector<double3v> pos(n_);
     std::vector<float4v> vr(n_);
     pos_a_.download(pos.data(), n_);
@@ -214,10 +265,13 @@ class SolverImpl final : public Solver {
   unsigned error_flags() override {
     uint32_t f = 0;
     flag_.download(&f, 1);
-    return f;
+    return comm_->bit_or(f);
   }
   double last_dt() const override { return last_dt_; }
-  size_t particles() const override { return n_; }
+  size_t particles() const override { return global_n_; }
+  int rank() const override { return comm_->rank(); }
+  int ranks() const override { return comm_->size(); }
+  Comm& comm() override { return *comm_; }
   size_t peak_bytes() const override { return tally_.peak; }
   size_t bytes_per_particle() const override { return per_particle_bytes(); }
   std::string backend() const override { return B::name; }
@@ -251,6 +305,10 @@ class SolverImpl final : public Solver {
     cell_start_.allocate(size_t(grid_.ncells) + 1, tally_);
     flag_.allocate(1, tally_);
     if (open_) counters_.allocate(2, tally_);
+    if (multi_) {
+      halo_.allocate(n, tally_);
+      halo_spare_.allocate(n, tally_);
+    }
     if (no_slip_) ghost_.allocate(n, tally_);
     if (sps_) tau_.allocate(n, tally_);
     // Probe sample points: gauges are sampled every dp/2 along their vertical line.
@@ -264,6 +322,7 @@ class SolverImpl final : public Solver {
       for (int s = 0; s < k; ++s) gpts.push_back(double3v{x, cfg_.dimension == 2 ? 0.0 : y, z0 + s * dz});
       gauge_offsets_.push_back(gauge_offsets_.back() + k);
     }
+    gauge_host_points_ = gpts;
     gauge_points_.allocate(std::max<size_t>(gpts.size(), 1), tally_);
     gauge_frac_.allocate(std::max<size_t>(gpts.size(), 1), tally_);
     if (!gpts.empty()) gauge_points_.upload(gpts.data(), gpts.size());
@@ -272,6 +331,7 @@ class SolverImpl final : public Solver {
       ppts.push_back(double3v{probes_.point_position[3 * q],
                               cfg_.dimension == 2 ? 0.0 : probes_.point_position[3 * q + 1],
                               probes_.point_position[3 * q + 2]});
+    point_host_points_ = ppts;
     point_pos_.allocate(std::max<size_t>(ppts.size(), 1), tally_);
     point_out_.allocate(std::max<size_t>(ppts.size(), 1), tally_);
     if (!ppts.empty()) point_pos_.upload(ppts.data(), ppts.size());
@@ -294,7 +354,8 @@ class SolverImpl final : public Solver {
     B::for_each(n_, ExtractKeys{poscell_.data(), keys_.data(), perm_.data()});
     // deleted particles carry the key ncells: one more key value when zones exist
     B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), n_,
-                  open_ ? grid_.ncells + 1 : grid_.ncells, ws_);
+                  open_ || multi_ ? grid_.ncells + 1 : grid_.ncells, ws_);
+    sorted_rows_ = n_;
     const uint32_t* perm = perm_.data();
     B::for_each(n_, Gather<double3v>{pos_spare_.data(), pos_a_.data(), perm});
     pos_a_.swap(pos_spare_);
@@ -310,6 +371,10 @@ class SolverImpl final : public Solver {
     group_.swap(i32_spare_);
     B::for_each(n_, Gather<int32_t>{i32_spare_.data(), id_.data(), perm});
     id_.swap(i32_spare_);
+    if (multi_) {
+      B::for_each(n_, Gather<uint8_t>{halo_spare_.data(), halo_.data(), perm});
+      halo_.swap(halo_spare_);
+    }
     n_ -= deleted_pending_;  // the deleted sorted behind the live particles
     deleted_pending_ = 0;
     if (n_ == 0) {
@@ -338,7 +403,7 @@ class SolverImpl final : public Solver {
     ForcesArgs fa{poscell_.data(), velrho.data(), mass_.data(), kind_.data(), cell_start_.data(),
                   ace_.data(), dtterm_.data(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
-                  probes_.forces() > 0};
+                  probes_.forces() > 0, multi_ ? halo_.data() : nullptr};
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
       using K = typename M::Kernel;
@@ -348,7 +413,9 @@ class SolverImpl final : public Solver {
 
   double time_step() {
     const float2v m = B::max2(dtterm_.data(), n_, ws_);
-    return adaptive_time_step(cfg_, m.x, m.y);
+    float v[2] = {m.x, m.y};
+    comm_->max(v, 2);  // the global dt: the largest terms over the ranks
+    return adaptive_time_step(cfg_, v[0], v[1]);
   }
 
   ProbeSample sample_probes() {
@@ -356,14 +423,21 @@ class SolverImpl final : public Solver {
     s.time = clock_.time;
     s.step = clock_.step;
     s.dt = clock_.dt_next;
-    s.n_particles = n_;
+    s.n_particles = (long long)global_n_;
     const float4v* vr = velrho_a_.data();
     const float* m = mass_.data();
     const uint8_t* k = kind_.data();
-    s.kinetic_energy = B::sum(n_, FluidKineticEnergy{vr, m, k});
-    s.total_mass = B::sum(n_, FluidMass{m, k});
-    s.max_density_error = B::max(n_, FluidDensityError{vr, k, float(1.0 / cfg_.rho0)});
-    s.max_speed = B::max(n_, FluidSpeed{vr, k});
+    const uint8_t* hl = multi_ ? halo_.data() : nullptr;
+    double sums[2] = {B::sum(n_, OwnedOnly<FluidKineticEnergy>{FluidKineticEnergy{vr, m, k}, hl}),
+                      B::sum(n_, OwnedOnly<FluidMass>{FluidMass{m, k}, hl})};
+    comm_->sum(sums, 2);
+    s.kinetic_energy = sums[0];
+    s.total_mass = sums[1];
+    // halo rows are copies of owned ones: the maxima need no exclusion
+    double mx[2] = {B::max(n_, FluidDensityError{vr, k, float(1.0 / cfg_.rho0)}), B::max(n_, FluidSpeed{vr, k})};
+    comm_->max(mx, 2);
+    s.max_density_error = mx[0];
+    s.max_speed = mx[1];
     InterpArgs ia{poscell_.data(), vr, m, k, cell_start_.data()};
     const size_t ng = gauge_offsets_.back();
     if (ng) {
@@ -374,6 +448,12 @@ class SolverImpl final : public Solver {
       });
       std::vector<float> frac(ng);
       gauge_frac_.download(frac.data(), ng);
+      if (multi_) {  // a sample point is the business of the rank whose slab holds it
+        std::vector<double> f(ng);
+        for (size_t q = 0; q < ng; ++q) f[q] = owns_point(gauge_host_points_[q]) ? frac[q] : 0.0;
+        comm_->sum(f.data(), int(ng));
+        for (size_t q = 0; q < ng; ++q) frac[q] = float(f[q]);
+      }
       s.gauge_level.resize(probes_.gauges());
       for (size_t g = 0; g < probes_.gauges(); ++g) {
         const double z0 = probes_.gauge_position[3 * g + 2];
@@ -391,6 +471,19 @@ class SolverImpl final : public Solver {
       });
       std::vector<float4v> out(np);
       point_out_.download(out.data(), np);
+      if (multi_) {
+        std::vector<double> f(4 * np);
+        for (size_t q = 0; q < np; ++q) {
+          const bool mine = owns_point(point_host_points_[q]);
+          f[4 * q] = mine ? out[q].x : 0.0;
+          f[4 * q + 1] = mine ? out[q].y : 0.0;
+          f[4 * q + 2] = mine ? out[q].z : 0.0;
+          f[4 * q + 3] = mine ? out[q].w : 0.0;
+        }
+        comm_->sum(f.data(), int(4 * np));
+        for (size_t q = 0; q < np; ++q)
+          out[q] = float4v{float(f[4 * q]), float(f[4 * q + 1]), float(f[4 * q + 2]), float(f[4 * q + 3])};
+      }
       for (size_t q = 0; q < np; ++q) {
         s.point_velocity.insert(s.point_velocity.end(), {out[q].x, out[q].y, out[q].z});
         s.point_pressure.push_back(out[q].w);
@@ -407,12 +500,14 @@ class SolverImpl final : public Solver {
     for (size_t f = 0; f < probes_.forces(); ++f) {
       const double3v c{probes_.force_center[3 * f], probes_.force_center[3 * f + 1],
                        probes_.force_center[3 * f + 2]};
-      for (int comp = 0; comp < 6; ++comp) {
-        const double v = B::sum(n_, GroupForceComponent{pos_a_.data(), ace_.data(), m, k,
-                                                        group_.data(), probes_.force_group[f],
-                                                        comp, c});
-        (comp < 3 ? s.force : s.torque).push_back(v);
-      }
+      double v[6];
+      for (int comp = 0; comp < 6; ++comp)
+        v[comp] = B::sum(n_, OwnedOnly<GroupForceComponent>{
+                                 GroupForceComponent{pos_a_.data(), ace_.data(), m, k, group_.data(),
+                                                     probes_.force_group[f], comp, c},
+                                 hl});
+      comm_->sum(v, 6);
+      for (int comp = 0; comp < 6; ++comp) (comp < 3 ? s.force : s.torque).push_back(v[comp]);
     }
     return s;
   }
@@ -423,21 +518,25 @@ class SolverImpl final : public Solver {
   void open_boundaries(double t1) {
     const OpenBoundaryZones zs = make_open_boundary_zones(case_, t1);
     const bool spawning = zs.ninlets > 0;
+    const uint8_t* hl = multi_ ? halo_.data() : nullptr;
+    std::vector<double> dv(sections_.size());
     for (size_t q = 0; q < sections_.size(); ++q) {
       SectionCrossing sc{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), kind_.data(),
-                         sections_[q], {0, 0, 0}};
+                         sections_[q], {0, 0, 0}, hl};
       for (int a = 0; a < 3; ++a) sc.period[a] = grid_.periodic[a] ? grid_.length[a] : 0.0;
-      clock_.section_volume[q] += B::sum(n_, sc);
+      dv[q] = B::sum(n_, sc);
     }
+    if (!dv.empty()) comm_->sum(dv.data(), int(dv.size()));
+    for (size_t q = 0; q < dv.size(); ++q) clock_.section_volume[q] += dv[q];
     B::fill_zero(counters_.data(), 2 * sizeof(uint32_t));
     OpenBoundaryArgs oa{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), kind_.data(),
-                        spawning ? keys_alt_.data() : nullptr, counters_.data(), grid_.ncells};
+                        spawning ? keys_alt_.data() : nullptr, counters_.data(), grid_.ncells, hl};
     B::for_each(n_, OpenBoundaryStage{oa, zs});
     if (spawning) B::exclusive_scan(keys_alt_.data(), perm_alt_.data(), n_, counters_.data() + 1, ws_);
     uint32_t cnt[2];
     counters_.download(cnt, 2);
     const uint32_t deleted = cnt[0], spawned = spawning ? cnt[1] : 0;
-    if (size_t(n_) + spawned > cap_) {
+    if (comm_->bit_or(size_t(n_) + spawned > cap_ ? 1u : 0u)) {  // every rank stops together
       std::ostringstream m;
       m << "at t = " << t1 << " s the inlet";
       std::string names;
@@ -445,19 +544,221 @@ class SolverImpl final : public Solver {
       m << (case_.inlets.size() > 1 ? "s" : "") << names << " need " << size_t(n_) + spawned - deleted
         << " particles, more than the capacity " << cap_
         << (cfg_.capacity > 0 ? " (/config capacity)" : " (derived from the inflow volume)")
-        << ": raise /config capacity";
+        << (multi_ ? " of a rank" : "") << ": raise /config capacity";
       throw CapacityError(m.str());
     }
+    // ids: the case's rows, then every spawned particle in rank order within a step
+    const long long first_id = (long long)n0_ + clock_.spawned + comm_->exclusive_sum(spawned);
     if (spawned) {
       B::for_each(n_, SpawnCopies{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(),
                                   mass_.data(), kind_.data(), group_.data(), id_.data(), keys_alt_.data(),
-                                  perm_alt_.data(), flag_.data(), n_, int32_t(n0_ + clock_.spawned), grid_,
-                                  zs});
+                                  perm_alt_.data(), flag_.data(), n_, int32_t(first_id), grid_, zs});
+      if (multi_) B::fill_zero(halo_.data() + n_, spawned);
     }
     n_ += spawned;
-    deleted_pending_ = deleted;
-    clock_.spawned += spawned;
-    clock_.deleted += deleted;
+    deleted_pending_ += deleted;
+    long long both[2] = {spawned, deleted};
+    comm_->sum(both, 2);
+    clock_.spawned += both[0];
+    clock_.deleted += both[1];
+  }
+
+  // ---------------------------------------------------------------- ranks (MPI)
+
+  bool owns_point(const double3v& x) const {
+    const int a = slabs_.axis;
+    const double v = (a == 0 ? x.x : a == 1 ? x.y : x.z) - grid_.origin[a];
+    const int l = std::max(0, std::min(grid_.n[a] - 1, int(std::floor(v / double(grid_.cs[a])))));
+    return slabs_.owner(l) == comm_->rank();
+  }
+
+  void count_global() {
+    // owned and live: the outlet deletions of this step are compacted only at the next sort
+    long long n = (long long)n_ - (long long)n_halo_ - (long long)deleted_pending_;
+    comm_->sum(&n, 1);
+    global_n_ = size_t(n);
+  }
+
+  // The rows of a full state that this rank owns: by the rank recorded in a checkpoint,
+  // or (the case) by the slab that holds the position.
+  HostState rows_of_this_rank(const HostState& all) const {
+    HostState s;
+    const int me = comm_->rank();
+    for (size_t i = 0; i < all.size(); ++i) {
+      bool mine;
+      if (!all.rank.empty()) {
+        mine = all.rank[i] == me;
+      } else {
+        mine = owns_point(double3v{all.position[3 * i], all.position[3 * i + 1], all.position[3 * i + 2]});
+      }
+      if (!mine) continue;
+      s.position.insert(s.position.end(), &all.position[3 * i], &all.position[3 * i] + 3);
+      s.velocity.insert(s.velocity.end(), &all.velocity[3 * i], &all.velocity[3 * i] + 3);
+      s.density.push_back(all.density[i]);
+      s.mass.push_back(all.mass[i]);
+      s.kind.push_back(all.kind[i]);
+      s.group.push_back(all.group[i]);
+      s.id.push_back(all.id[i]);
+    }
+    return s;
+  }
+
+  // Indices (in the current rows) of the owned particles in cell layers [lo, hi).
+  uint32_t select_layers(int lo, int hi, DeviceArray<B, uint32_t>& out) {
+    uint32_t total = 0;
+    if (n_ == 0) return 0;
+    B::for_each(n_, SelectLayers{poscell_.data(), halo_.data(), keys_alt_.data(), grid_, grid_.ncells,
+                                 slabs_.axis, lo, hi});
+    B::exclusive_scan(keys_alt_.data(), perm_alt_.data(), n_, flag_scratch_.data(), ws_);
+    flag_scratch_.download(&total, 1);
+    ensure(out, total);
+    if (total) B::for_each(n_, CompactIndices{keys_alt_.data(), perm_alt_.data(), out.data()});
+    return total;
+  }
+
+  template <class T>
+  void ensure(DeviceArray<B, T>& a, size_t n) {
+    if (a.size() < std::max<size_t>(n, 1)) a.allocate(std::max<size_t>(2 * n, 64), tally_);
+  }
+
+  // Sends the records of `idx` (count n) to rank `to`, receives from `from`, appends the
+  // received rows (as halo rows or as owned migrants). Returns the count received.
+  uint32_t send_records(const DeviceArray<B, uint32_t>& idx, uint32_t n, int to, int from, bool halo) {
+    ensure(rec_dev_, n);
+    if (n)
+      B::for_each(n, PackRecords{idx.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), group_.data(),
+                                 id_.data(), kind_.data(), rec_dev_.data()});
+    std::vector<ParticleRecord> out(n);
+    if (n) rec_dev_.download(out.data(), n);
+    const std::vector<char> in = comm_->exchange(out.data(), n * sizeof(ParticleRecord), to, from);
+    const uint32_t m = uint32_t(in.size() / sizeof(ParticleRecord));
+    if (size_t(n_) + m > cap_)
+      throw CapacityError("rank " + std::to_string(comm_->rank()) + " would hold " + std::to_string(size_t(n_) + m) +
+                          " particles with its halo, more than its capacity " + std::to_string(cap_) +
+                          " (the slabs are balanced at t = 0; raise /config capacity)");
+    if (m) {
+      ensure(rec_dev_, m);
+      B::to_device(rec_dev_.data(), in.data(), in.size());
+      B::for_each(m, UnpackRecords{rec_dev_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), mass_.data(),
+                                   group_.data(), id_.data(), kind_.data(), halo_.data(), flag_.data(), grid_, n_,
+                                   uint8_t(halo ? 1 : 0)});
+      n_ += m;
+    }
+    return m;
+  }
+
+  // Start of a step: halo rows of the last step and particles that left the slab go
+  // (marked deleted), migrants arrive, fresh halo rows are appended.
+  void exchange_begin() {
+    const int me = comm_->rank(), left = me > 0 ? me - 1 : -1, right = me + 1 < comm_->size() ? me + 1 : -1;
+    const int lo = slabs_.lo(me), hi = slabs_.hi(me), nl = grid_.n[slabs_.axis], h = slabs_.halo;
+    ensure(flag_scratch_, 1);
+    if (n_halo_) {
+      B::for_each(n_, MarkDead{nullptr, halo_.data(), poscell_.data(), grid_.ncells});
+      deleted_pending_ += n_halo_;
+      n_halo_ = 0;
+    }
+    // migration: what left towards lower ranks goes left, the rest right
+    for (int side = 0; side < 2; ++side) {
+      const uint32_t k = side == 0 ? select_layers(0, lo, send_idx_[0]) : select_layers(hi, nl, send_idx_[0]);
+      if (k) {
+        B::for_each(k, MarkDead{send_idx_[0].data(), nullptr, poscell_.data(), grid_.ncells});
+        deleted_pending_ += k;
+      }
+      // records are packed before the rows are reused: MarkDead only touched keys
+      send_records(send_idx_[0], k, side == 0 ? left : right, side == 0 ? right : left, false);
+    }
+    // halo: my border layers to each neighbour; theirs to me
+    n_send_[0] = select_layers(lo, std::min(hi, lo + h), send_idx_[0]);
+    n_send_[1] = select_layers(std::max(lo, hi - h), hi, send_idx_[1]);
+    halo_first_ = n_;
+    n_from_[0] = send_records(send_idx_[0], left < 0 ? 0 : n_send_[0], left, right, true);   // from the right
+    n_from_[1] = send_records(send_idx_[1], right < 0 ? 0 : n_send_[1], right, left, true);  // from the left
+    if (left < 0) n_send_[0] = 0;
+    if (right < 0) n_send_[1] = 0;
+    n_halo_ = n_from_[0] + n_from_[1];
+  }
+
+  // After the sort: where the sent particles and the halo rows now are.
+  void exchange_map() {
+    B::for_each(sorted_rows_, InversePermutation{perm_.data(), keys_alt_.data()});
+    for (int side = 0; side < 2; ++side)
+      if (n_send_[side]) B::for_each(n_send_[side], MapThrough{send_idx_[side].data(), keys_alt_.data(), 0, 0});
+    ensure(halo_slot_, n_halo_);
+    if (n_halo_) B::for_each(n_halo_, MapThrough{halo_slot_.data(), keys_alt_.data(), halo_first_, 1});
+  }
+
+  // After the predictor: the halo rows get their owners' predicted state.
+  void exchange_predicted() {
+    const int me = comm_->rank(), left = me > 0 ? me - 1 : -1, right = me + 1 < comm_->size() ? me + 1 : -1;
+    uint32_t offset = 0;
+    for (int side = 0; side < 2; ++side) {
+      const uint32_t n = n_send_[side];
+      ensure(pred_dev_, n);
+      if (n)
+        B::for_each(n, PackPredicted{send_idx_[side].data(), pos_b_.data(), velrho_b_.data(), pred_dev_.data()});
+      std::vector<PredictedRecord> out(n);
+      if (n) pred_dev_.download(out.data(), n);
+      const std::vector<char> in = comm_->exchange(out.data(), n * sizeof(PredictedRecord), side == 0 ? left : right,
+                                                   side == 0 ? right : left);
+      const uint32_t m = uint32_t(in.size() / sizeof(PredictedRecord));
+      if (m != n_from_[side])
+        throw std::runtime_error("mpi: halo exchange out of step (" + std::to_string(m) + " predicted records for " +
+                                 std::to_string(n_from_[side]) + " halo rows)");
+      if (m) {
+        ensure(pred_dev_, m);
+        B::to_device(pred_dev_.data(), in.data(), in.size());
+        B::for_each(m, UnpackPredicted{pred_dev_.data(), halo_slot_.data() + offset, pos_b_.data(), velrho_b_.data(),
+                                       poscell_.data(), grid_});
+      }
+      offset += m;
+    }
+  }
+
+  // Every rank's owned rows to rank 0, each with its rank (so that a restart on the same
+  // number of ranks puts every particle back where it was).
+  void gather_to_root(HostState& s) {
+    HostState mine;
+    download_local(mine);
+    std::vector<uint8_t> halo(n_);
+    if (n_) halo_.download(halo.data(), n_);
+    struct Row {
+      double pos[3];
+      float vel[3], rho, mass;
+      int32_t group, id, rank;
+      uint8_t kind;
+    };
+    std::vector<Row> rows;
+    rows.reserve(n_);
+    for (uint32_t i = 0; i < n_; ++i) {
+      if (halo[i]) continue;
+      Row r{};
+      for (int a = 0; a < 3; ++a) {
+        r.pos[a] = mine.position[3 * i + a];
+        r.vel[a] = mine.velocity[3 * i + a];
+      }
+      r.rho = mine.density[i];
+      r.mass = mine.mass[i];
+      r.group = mine.group[i];
+      r.id = mine.id[i];
+      r.rank = comm_->rank();
+      r.kind = mine.kind[i];
+      rows.push_back(r);
+    }
+    const std::vector<char> all = comm_->gather(rows.data(), rows.size() * sizeof(Row));
+    s = HostState{};
+    const size_t n = all.size() / sizeof(Row);
+    const Row* r = reinterpret_cast<const Row*>(all.data());
+    for (size_t i = 0; i < n; ++i) {
+      s.position.insert(s.position.end(), r[i].pos, r[i].pos + 3);
+      s.velocity.insert(s.velocity.end(), r[i].vel, r[i].vel + 3);
+      s.density.push_back(r[i].rho);
+      s.mass.push_back(r[i].mass);
+      s.kind.push_back(r[i].kind);
+      s.group.push_back(r[i].group);
+      s.id.push_back(r[i].id);
+      s.rank.push_back(r[i].rank);
+    }
   }
 
   // The case without its particles: what the zones and sections need during the run.
@@ -475,7 +776,19 @@ class SolverImpl final : public Solver {
   CaseProbes probes_;
   CellGrid grid_;
   PhysicsParams phys_;
-  uint32_t n_ = 0, n0_ = 0, cap_ = 0;  // in use, in the case, allocated
+  uint32_t n_ = 0, n0_ = 0, cap_ = 0;  // in use (owned + halo), in the case, allocated
+  size_t global_n_ = 0;                // owned over all ranks
+  std::unique_ptr<Comm> own_comm_;
+  Comm* comm_ = nullptr;
+  bool multi_ = false;
+  Slabs slabs_;
+  uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
+  uint32_t n_send_[2] = {0, 0}, n_from_[2] = {0, 0};  // [0]: to/from the left's side pairing
+  DeviceArray<B, uint8_t> halo_, halo_spare_;
+  DeviceArray<B, uint32_t> send_idx_[2], halo_slot_, flag_scratch_;
+  DeviceArray<B, ParticleRecord> rec_dev_;
+  DeviceArray<B, PredictedRecord> pred_dev_;
+  std::vector<double3v> gauge_host_points_, point_host_points_;
   bool open_ = false;                  // inlets, outlets or sections exist
   uint32_t deleted_pending_ = 0;       // marked deleted, compacted at the next sort
   std::vector<SectionRect> sections_;

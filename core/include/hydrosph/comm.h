@@ -1,0 +1,43 @@
+// The ranks of a run: one per GPU (or CPU process) under Open MPI, or one alone. The
+// solver talks to its neighbours and reduces through this interface only, so the step
+// loop does not depend on MPI; a build without MPI has the serial communicator.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hydrosph {
+
+class Comm {
+ public:
+  virtual ~Comm() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // Reductions over all ranks, in place (every rank gets the result).
+  virtual void max(float* v, int n) = 0;
+  virtual void max(double* v, int n) = 0;
+  virtual void sum(double* v, int n) = 0;
+  virtual void sum(long long* v, int n) = 0;
+  virtual unsigned bit_or(unsigned v) = 0;
+  virtual long long exclusive_sum(long long v) = 0;  // sum over lower ranks
+  virtual int broadcast(int v) = 0;                  // rank 0's value
+  // Sends `bytes` to rank `to` and receives what rank `from` sends (-1: none); the
+  // received size is exchanged first.
+  virtual std::vector<char> exchange(const void* data, size_t bytes, int to, int from) = 0;
+  // Concatenates every rank's bytes on rank 0 in rank order (others get nothing).
+  virtual std::vector<char> gather(const void* data, size_t bytes) = 0;
+  // Ends every rank of the job with this exit code (a failure seen by one rank only).
+  [[noreturn]] virtual void abort(int code) = 0;
+  // How halo data travel ("host-staged"; CUDA-aware MPI is detected and reported).
+  virtual std::string transport() const = 0;
+};
+
+std::unique_ptr<Comm> make_serial_comm();
+// MPI_COMM_WORLD; initialises MPI (and finalises it when destroyed). Null in a build
+// without MPI.
+std::unique_ptr<Comm> make_mpi_comm(int* argc, char*** argv);
+bool mpi_built();
+
+}  // namespace hydrosph

@@ -1,0 +1,133 @@
+// MPI_COMM_WORLD behind the Comm interface (Open MPI). Halo data are staged through host
+// buffers; whether the library is CUDA-aware is detected (MPIX_Query_cuda_support) and
+// reported, for the device-buffer path of a later version.
+#include <mpi.h>
+#if __has_include(<mpi-ext.h>)
+#include <mpi-ext.h>
+#endif
+
+#include <cstdint>
+#include <stdexcept>
+
+#include "hydrosph/comm.h"
+
+namespace hydrosph {
+
+namespace {
+
+void check(int rc, const char* what) {
+  if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("MPI error in ") + what);
+}
+
+class MpiComm final : public Comm {
+ public:
+  MpiComm(int* argc, char*** argv) {
+    int init = 0;
+    MPI_Initialized(&init);
+    if (!init) {
+      check(MPI_Init(argc, argv), "MPI_Init");
+      owner_ = true;
+    }
+    // errors return codes (checked) instead of aborting silently
+    MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  }
+  ~MpiComm() override {
+    if (owner_) MPI_Finalize();
+  }
+  int rank() const override { return rank_; }
+  int size() const override { return size_; }
+  void max(float* v, int n) override {
+    check(MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_FLOAT, MPI_MAX, MPI_COMM_WORLD), "max");
+  }
+  void max(double* v, int n) override {
+    check(MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD), "max");
+  }
+  void sum(double* v, int n) override {
+    check(MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD), "sum");
+  }
+  void sum(long long* v, int n) override {
+    check(MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD), "sum");
+  }
+  unsigned bit_or(unsigned v) override {
+    check(MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_UNSIGNED, MPI_BOR, MPI_COMM_WORLD), "or");
+    return v;
+  }
+  long long exclusive_sum(long long v) override {
+    long long r = 0;
+    check(MPI_Exscan(&v, &r, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD), "exscan");
+    return rank_ == 0 ? 0 : r;
+  }
+  int broadcast(int v) override {
+    check(MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD), "broadcast");
+    return v;
+  }
+  std::vector<char> exchange(const void* data, size_t bytes, int to, int from) override {
+    const int dst = to < 0 ? MPI_PROC_NULL : to, src = from < 0 ? MPI_PROC_NULL : from;
+    uint64_t out = bytes, in = 0;
+    check(MPI_Sendrecv(&out, 1, MPI_UINT64_T, dst, 1, &in, 1, MPI_UINT64_T, src, 1, MPI_COMM_WORLD,
+                       MPI_STATUS_IGNORE),
+          "size exchange");
+    std::vector<char> r(src == MPI_PROC_NULL ? 0 : in);
+    // MPI counts are int: large halos go in chunks of 1 GiB
+    const size_t chunk = size_t(1) << 30;
+    size_t sent = 0, got = 0;
+    while (sent < (dst == MPI_PROC_NULL ? 0 : bytes) || got < r.size()) {
+      const int ns = int(std::min(chunk, (dst == MPI_PROC_NULL ? 0 : bytes) - sent));
+      const int nr = int(std::min(chunk, r.size() - got));
+      check(MPI_Sendrecv(static_cast<const char*>(data) + sent, ns, MPI_BYTE, ns ? dst : MPI_PROC_NULL, 2,
+                         r.data() + got, nr, MPI_BYTE, nr ? src : MPI_PROC_NULL, 2, MPI_COMM_WORLD,
+                         MPI_STATUS_IGNORE),
+            "halo exchange");
+      sent += size_t(ns);
+      got += size_t(nr);
+    }
+    return r;
+  }
+  std::vector<char> gather(const void* data, size_t bytes) override {
+    long long n = (long long)bytes;
+    std::vector<long long> sizes(rank_ == 0 ? size_ : 0);
+    check(MPI_Gather(&n, 1, MPI_LONG_LONG, sizes.data(), 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD), "gather sizes");
+    std::vector<char> all;
+    if (rank_ == 0) {
+      size_t total = 0;
+      for (long long s : sizes) total += size_t(s);
+      all.resize(total);
+      size_t off = 0;
+      for (int r = 0; r < size_; ++r) {
+        if (r == 0) {
+          std::copy(static_cast<const char*>(data), static_cast<const char*>(data) + bytes, all.data());
+        } else if (sizes[r]) {
+          check(MPI_Recv(all.data() + off, int(sizes[r]), MPI_BYTE, r, 3, MPI_COMM_WORLD, MPI_STATUS_IGNORE),
+                "gather");
+        }
+        off += size_t(sizes[r]);
+      }
+    } else if (bytes) {
+      check(MPI_Send(data, int(bytes), MPI_BYTE, 0, 3, MPI_COMM_WORLD), "gather");
+    }
+    return all;
+  }
+  [[noreturn]] void abort(int code) override {
+    MPI_Abort(MPI_COMM_WORLD, code);
+    std::exit(code);
+  }
+  std::string transport() const override {
+#if defined(MPIX_CUDA_AWARE_SUPPORT)
+    if (MPIX_Query_cuda_support()) return "host-staged (the MPI library is CUDA-aware; device buffers not used yet)";
+#endif
+    return "host-staged (the MPI library is not CUDA-aware)";
+  }
+
+ private:
+  int rank_ = 0, size_ = 1;
+  bool owner_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<Comm> make_mpi_comm(int* argc, char*** argv) { return std::make_unique<MpiComm>(argc, argv); }
+bool mpi_built() { return true; }
+
+}  // namespace hydrosph

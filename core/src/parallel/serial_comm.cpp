@@ -1,0 +1,36 @@
+// One rank alone: every reduction is the identity, nothing is ever exchanged.
+#include <cstdlib>
+#include <cstring>
+
+#include "hydrosph/comm.h"
+
+namespace hydrosph {
+
+namespace {
+
+class SerialComm final : public Comm {
+ public:
+  int rank() const override { return 0; }
+  int size() const override { return 1; }
+  void max(float*, int) override {}
+  void max(double*, int) override {}
+  void sum(double*, int) override {}
+  void sum(long long*, int) override {}
+  unsigned bit_or(unsigned v) override { return v; }
+  long long exclusive_sum(long long) override { return 0; }
+  int broadcast(int v) override { return v; }
+  std::vector<char> exchange(const void*, size_t, int, int) override { return {}; }
+  std::vector<char> gather(const void* data, size_t bytes) override {
+    std::vector<char> v(bytes);
+    if (bytes) std::memcpy(v.data(), data, bytes);
+    return v;
+  }
+  [[noreturn]] void abort(int code) override { std::exit(code); }
+  std::string transport() const override { return "none (one rank)"; }
+};
+
+}  // namespace
+
+std::unique_ptr<Comm> make_serial_comm() { return std::make_unique<SerialComm>(); }
+
+}  // namespace hydrosph
