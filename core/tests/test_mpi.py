@@ -17,6 +17,9 @@ from casegen import solver_path
 from cases import dam_break_2d, inlet_channel_2d
 
 MPIRUN = shutil.which("mpirun")
+# cpu in make test; on the GPU machine HYDROSPH_MPI_BACKEND=cuda runs the ranks on the one
+# GPU they share (the "2 ranks sharing the GPU give the same results as 1 rank")
+BACKEND = os.environ.get("HYDROSPH_MPI_BACKEND", "cpu")
 ENV = dict(
     os.environ,
     OMPI_ALLOW_RUN_AS_ROOT="1",
