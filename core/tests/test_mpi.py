@@ -48,7 +48,7 @@ def run(case, out, ranks, *args, timeout=600):
         "--threads",
         "1",
         "--backend",
-        "cpu",
+        BACKEND,
         *args,
     ]
     if ranks > 1:
@@ -169,6 +169,8 @@ def test_a_killed_rank_ends_the_job(mpi_solver, tmp_path):
         "--quiet",
         "--threads",
         "1",
+        "--backend",
+        BACKEND,
     ]
     p = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
