@@ -48,6 +48,7 @@ SolverFeature = Literal[
     "lj_boundary_particles",  # boundary particles with a Lennard-Jones force
     "inlets",  # pseudo-inlets that spawn particles and impose a velocity (/inlets)
     "outlets",  # particle-deleting outlet zones (/outlets)
+    "flow_sections",  # flow-rate sections (/probes/sections)
     "sps_turbulence",  # sub-particle-scale turbulence model
     "moving_bodies",  # prescribed-motion or floating bodies (/bodies, /motions)
     "mpi",  # several ranks
@@ -141,7 +142,9 @@ class Physics(Strict):
         "molteni_colagrossi2009"
     )
     delta: float | None = Field(None, ge=0, le=1)
-    boundary: Literal["dbc", "lennard_jones"] = "dbc"
+    # the fluid-wall model of /config; Lennard-Jones walls are scene objects (planes and
+    # kind-2 particles), not a boundary model (docs/formats.md)
+    boundary: Literal["dbc"] = "dbc"
     boundary_friction: Literal["full", "no_tangential", "no_viscous"] = "full"
     integrator: Literal["predictor_corrector", "symplectic"] = "predictor_corrector"
     cfl: float = Field(0.3, gt=0, le=1)
