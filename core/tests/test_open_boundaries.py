@@ -191,3 +191,34 @@ def test_restart_with_spawning_and_deletion_is_bit_identical(solver, tmp_path):
     assert out[0]["diagnostics/spawned"][-1] > 0 and out[0]["diagnostics/deleted"][-1] > 0
     for k in out[0]:
         np.testing.assert_array_equal(out[0][k], out[1][k], err_msg=k)
+
+
+def test_cpu_and_cuda_agree_with_inlets_and_outlets(solver, tmp_path):
+    """On a machine with a GPU (the CUDA build runs both backends): the channel gives the
+    same spawn count on both (spawning follows the rigid generation half exactly) and
+    fields within float tolerance. Run to 0.3 s, before the free fall's chaotic splash
+    makes round-off differences visible: counts of deleted particles may differ by a few."""
+    import subprocess
+
+    feats = subprocess.run(
+        [str(solver), "--features"], capture_output=True, text=True
+    ).stdout.split()
+    if "cuda" not in feats:
+        pytest.skip("no CUDA device (runs on the GPU machine)")
+    case = tmp_path / "case.h5"
+    inlet_channel_2d(case, t_end=0.3, output_interval=0.1)
+    res = {}
+    for b in ("cpu", "cuda"):
+        r = run_solver(case, "-o", str(tmp_path / b / "results.h5"), "--backend", b)
+        assert r.returncode == 0, r.stderr
+        with h5py.File(tmp_path / b / "results.h5") as f:
+            res[b] = {k: f["diagnostics/" + k][:] for k in ("spawned", "deleted", "kinetic_energy")}
+            res[b]["inlet"] = f["probes/inlets/volume"][:]
+    np.testing.assert_array_equal(res["cpu"]["spawned"], res["cuda"]["spawned"])
+    # the same particles cross; their volume m/rho differs in float round-off only
+    np.testing.assert_allclose(res["cuda"]["inlet"], res["cpu"]["inlet"], rtol=1e-4)
+    assert np.abs(res["cpu"]["deleted"] - res["cuda"]["deleted"]).max() <= 3
+    # fast-math CUDA against IEEE CPU: 1e-3 of the kinetic energy
+    np.testing.assert_allclose(
+        res["cuda"]["kinetic_energy"], res["cpu"]["kinetic_energy"], rtol=1e-3, atol=1e-6
+    )
