@@ -86,9 +86,11 @@ ifeq ($(HAVE_NVCC),yes)
 endif
 
 # pytest: physics tests of the solver (core/tests), preprocess, postprocess, validation,
-# workflows and studies. One solver at a time: each uses all cores through OpenMP.
+# workflows and studies (pyproject's testpaths), then the benchmark case generators
+# (bench/). One solver at a time: each uses all cores through OpenMP.
 test-python: venv core
 	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(PY) -m pytest -q
+	HYDROSPH_SOLVER=$(CURDIR)/$(SOLVER) $(PY) -m pytest -q bench
 
 test: build/.test-deps
 	$(MAKE) test-core

@@ -37,7 +37,9 @@ def build(dp: float, layers: int = 3):
     bz = _axis(-pad, TANK[2], dp)
     wx, wy, wz = np.meshgrid(bx, by, bz, indexing="ij")
     w = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], 1)
-    inside = (w[:, 0] > 0) & (w[:, 0] < TANK[0]) & (w[:, 1] > 0) & (w[:, 1] < TANK[1]) & (w[:, 2] > 0)
+    inside = (
+        (w[:, 0] > 0) & (w[:, 0] < TANK[0]) & (w[:, 1] > 0) & (w[:, 1] < TANK[1]) & (w[:, 2] > 0)
+    )
     walls = w[~inside]
     # the box: boundary particles filling it (it is thinner than 2 x 3 layers in places)
     kx, ky, kz = (_axis(BOX_LO[a], BOX_HI[a], dp) for a in range(3))
