@@ -58,6 +58,7 @@ struct CaseParticles {
   std::vector<double> mass;      // N
   std::vector<uint8_t> kind;     // N
   std::vector<int32_t> group;    // N
+  std::vector<double> normal;    // 3N or empty: boundary normals into the fluid (/particles/normal)
   size_t size() const { return density.size(); }
 };
 

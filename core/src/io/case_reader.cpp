@@ -171,6 +171,12 @@ std::vector<double> read_rows(hid_t f, const std::string& path, const std::strin
   return h5::read_doubles(f, path, where);
 }
 
+// /particles/normal (optional): N x 3.
+void read_normals(const std::string& file, hid_t f, CaseParticles& p) {
+  if (!h5::exists(f, "/particles/normal")) return;
+  p.normal = read_rows(f, "/particles/normal", file + ": /particles/normal", p.size(), 3);
+}
+
 void read_probes(const std::string& file, hid_t f, CaseProbes& q) {
   const std::string w = file + ": /probes";
   if (h5::exists(f, "/probes/gauges")) {
@@ -289,6 +295,7 @@ Case read_case(const std::string& path) {
     read_config(r, c.config);
   }
   read_particles(path, root, c.particles);
+  read_normals(path, root, c.particles);
   read_probes(path, root, c.probes);
   if (h5::exists(root, "/planes")) read_planes(path, root, c.planes);
   if (h5::exists(root, "/inlets")) read_inlets(path, root, c.inlets);

@@ -35,6 +35,9 @@ struct ForcesArgs {
   uint32_t n;
   bool boundary_forces;  // also sum the fluid force on boundary particles (force probes)
   const uint8_t* halo = nullptr;  // 1 = a neighbour rank's particle: neighbour only
+  // no_tangential: unit normals of the boundary particles by id (case rows), and the ids
+  const float4v* normal_by_id = nullptr;
+  const int32_t* id = nullptr;
 };
 
 template <int D, class Kernel, ViscosityType Visc, DiffusionType Diff>
@@ -137,11 +140,14 @@ struct ForcesEvaluator {
           sps_acceleration_dalrymple_rogers2006(tau_i, a.tau[j], mj, f, rx, ry, rz, px, py, pz);
       }
       if (mixed && p.friction == BoundaryFriction::no_tangential) {
-        // Report section 3.5: keep only the component along the pair direction.
-        const float s = (px * rx + py * ry + pz * rz) / r2;
-        px = s * rx;
-        py = s * ry;
-        pz = s * rz;
+        // Report section 3.6.4, "frictionless dynamic boundaries": the tangential part of
+        // the fluid-boundary force is dropped, tangential to the wall: only the component
+        // along the boundary particle's normal is kept.
+        const float4v nb = load_ro(a.normal_by_id + a.id[fluid_i ? j : i]);
+        const float s = px * nb.x + py * nb.y + pz * nb.z;
+        px = s * nb.x;
+        py = s * nb.y;
+        pz = s * nb.z;
       }
       ax += px;
       ay += py;

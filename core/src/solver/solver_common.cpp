@@ -26,6 +26,7 @@ size_t estimate_device_bytes(const Case& c) {
   const size_t cap = derived_capacity(c);  // arrays are allocated for the capacity
   size_t extra = 0;  // arrays of optional models (solver_impl.h allocate)
   if (c.config.viscosity == ViscosityType::laminar_sps) extra += cap * 24;  // SPS tau
+  if (c.config.friction == BoundaryFriction::no_tangential) extra += c.particles.size() * 16;  // normals
   return estimate_bytes(cap, g.ncells, samples) + extra + c.planes.size() * 32;
 }
 
@@ -241,6 +242,22 @@ void validate_case(const Case& c, const std::string& w) {
     lj_particles += p.kind[i] == kLjBoundary;
   }
   if (fluid == 0) fail(w, "/particles/kind", "expected at least one fluid particle (kind 0)");
+  if (k.friction == BoundaryFriction::no_tangential) {
+    // the tangential part is taken relative to the wall, so every wall particle needs its
+    // normal (preprocess writes them)
+    if (p.normal.empty())
+      fail(w, "/particles/normal",
+           "required (N x 3, unit normals of the boundary particles into the fluid) when "
+           "boundary_friction = 'no_tangential'");
+    for (size_t i = 0; i < n; ++i) {
+      if (p.kind[i] != kBoundary) continue;
+      const double* v = &p.normal[3 * i];
+      const double len = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      if (!std::isfinite(len) || std::abs(len - 1) > 1e-3)
+        bad("normal", i, "a boundary particle needs a unit normal (|n| = 1 within 1e-3) for "
+                         "boundary_friction = 'no_tangential', got length " + std::to_string(len));
+    }
+  }
   validate_lennard_jones(c, w, lj_particles);
   const CaseProbes& q = c.probes;
   std::set<std::string> names;

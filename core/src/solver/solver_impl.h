@@ -112,6 +112,16 @@ class SolverImpl final : public Solver {
     }
     allocate();
     if (c.planes.size() > 0) upload_planes(c.planes);
+    if (cfg_.friction == BoundaryFriction::no_tangential) {
+      // by id: boundary particles are case rows, so the table never changes (and every
+      // rank of a run holds it whole)
+      std::vector<float4v> nv(n0_);
+      for (uint32_t i = 0; i < n0_; ++i)
+        nv[i] = float4v{float(c.particles.normal[3 * i]), float(c.particles.normal[3 * i + 1]),
+                        float(c.particles.normal[3 * i + 2]), 0.f};
+      normal_by_id_.allocate(n0_, tally_);
+      normal_by_id_.upload(nv.data(), n0_);
+    }
     HostState s;
     const auto& p = c.particles;
     s.position = p.position;
@@ -403,7 +413,8 @@ class SolverImpl final : public Solver {
     ForcesArgs fa{poscell_.data(), velrho.data(), mass_.data(), kind_.data(), cell_start_.data(),
                   ace_.data(), dtterm_.data(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
-                  probes_.forces() > 0, multi_ ? halo_.data() : nullptr};
+                  probes_.forces() > 0, multi_ ? halo_.data() : nullptr,
+                  normal_by_id_.size() ? normal_by_id_.data() : nullptr, id_.data()};
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
       using K = typename M::Kernel;
@@ -785,6 +796,7 @@ class SolverImpl final : public Solver {
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
   uint32_t n_send_[2] = {0, 0}, n_from_[2] = {0, 0};  // [0]: to/from the left's side pairing
   DeviceArray<B, uint8_t> halo_, halo_spare_;
+  DeviceArray<B, float4v> normal_by_id_;  // no_tangential only
   DeviceArray<B, uint32_t> send_idx_[2], halo_slot_, flag_scratch_;
   DeviceArray<B, ParticleRecord> rec_dev_;
   DeviceArray<B, PredictedRecord> pred_dev_;
