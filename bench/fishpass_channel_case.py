@@ -57,7 +57,7 @@ LAYERS = 3
 LJ_K = 2.0
 
 FEATURES = ("planes", "lj", "inlet_outlet", "sps", "sections")
-VARIANTS = {"base": ()} | {f: (f,) for f in FEATURES} | {"all": FEATURES}
+VARIANTS = {"base": (), **{f: (f,) for f in FEATURES}, "all": FEATURES}
 
 
 def _axis(lo, hi, dp):
