@@ -8,11 +8,13 @@ import numpy as np
 
 #: Solver device memory per particle (bytes), as the solver itself estimates it
 #: (core/src/solver/grid_setup.h, ``kDeviceBytesPerParticle`` + the radix-sort workspace):
-#: positions A, B and a sort spare (3 x 24 B), five float4 arrays (velocity-density A, B,
-#: spare, cell-position, acceleration; 80 B), dt terms 8, mass + spare 8, kind + spare 2,
-#: group, id, int spare 12, sort keys and permutation with spares 16, sort workspace 8.
-BYTES_PER_PARTICLE = 3 * 24 + 5 * 16 + 8 + 8 + 2 + 12 + 16 + 8
-#: Cell start table of the uniform grid (cells of size 2h), one uint32 per cell.
+#: position and its sort spare (2 x 24 B; the spare also holds the predicted velocity and
+#: the time-step terms), three float4 arrays (velocity-density, cell-position,
+#: acceleration; 48 B), mass + spare 8, kind + spare 2, group, id, int spare 12, sort keys
+#: and permutation with spares 16, sort workspace 8. Optional models add their arrays
+#: (solver_common.cpp ``estimate_device_bytes``): the solver's ``--check`` is the reference.
+BYTES_PER_PARTICLE = 2 * 24 + 3 * 16 + 8 + 2 + 12 + 16 + 8
+#: Cell start table of the uniform grid (cells of size h in 3D, 2h in 2D), one uint32 per cell.
 BYTES_PER_CELL = 4
 #: One probe sample (a point probe, or one dp/2 step of a gauge line).
 BYTES_PER_PROBE_SAMPLE = 48
@@ -116,7 +118,8 @@ def estimate_gpu_bytes(
     ``peak_device_bytes`` of results.h5."""
     ext = np.asarray(domain_max, dtype=float) - np.asarray(domain_min, dtype=float)
     axes = [0, 2] if dim == 2 else [0, 1, 2]
-    cells = int(np.prod(np.maximum(1, np.ceil(ext[axes] / (2.0 * h)))))
+    cell = h if dim == 3 else 2.0 * h  # grid_setup.h cells_per_support: 2 in 3D, 1 in 2D
+    cells = int(np.prod(np.maximum(1, np.ceil(ext[axes] / cell))))
     return int(
         n_particles * BYTES_PER_PARTICLE
         + (cells + 1) * BYTES_PER_CELL

@@ -84,7 +84,7 @@ struct ParticleRecord {
   uint32_t kind;
 };
 struct PredictedRecord {
-  double3v pos;
+  float4v poscell;  // the same grid on every rank: the record is exact as it is
   float4v velrho;
 };
 
@@ -202,25 +202,23 @@ struct MapThrough {
 
 struct PackPredicted {
   const uint32_t* idx;
-  const double3v* pos;
+  const float4v* poscell;
   const float4v* velrho;
   PredictedRecord* out;
-  HYDROSPH_HD void operator()(uint32_t k) const { out[k] = PredictedRecord{pos[idx[k]], velrho[idx[k]]}; }
+  HYDROSPH_HD void operator()(uint32_t k) const { out[k] = PredictedRecord{poscell[idx[k]], velrho[idx[k]]}; }
 };
 
-// The ghost keeps its cell for the second evaluation (as every particle does).
+// The halo row takes its owner's predicted record (same cell: located from the same
+// position with the same grid at the start of the step).
 struct UnpackPredicted {
   const PredictedRecord* in;
   const uint32_t* slot;
-  double3v* pos;
   float4v* velrho;
   float4v* poscell;
-  CellGrid grid;
   HYDROSPH_HD void operator()(uint32_t k) const {
     const uint32_t j = slot[k];
-    pos[j] = in[k].pos;
     velrho[j] = in[k].velrho;
-    poscell[j] = grid.relocate_in_cell(in[k].pos, float_as_uint(poscell[j].w));
+    poscell[j] = in[k].poscell;
   }
 };
 

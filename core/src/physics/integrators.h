@@ -3,8 +3,9 @@
 // Dominguez et al. 2022, Comput. Part. Mech. 9:867, eq. 31-34).
 //
 // State A (pos, velrho) holds time n and is overwritten by the corrector with n+1; the
-// predictor writes the intermediate state into B, which the second force evaluation
-// reads. Fluid particles move; dynamic boundary particles (Crespo et al. 2007) keep their
+// predictor writes the intermediate velocity and density into velrho_b and the
+// intermediate position only into poscell (cell-relative, the particle keeps its cell),
+// which is all the second force evaluation reads: no double-precision copy of it is kept. Fluid particles move; dynamic boundary particles (Crespo et al. 2007) keep their
 // position and zero velocity and integrate density only, clamped from below at rho0 so
 // that a boundary never pulls fluid in (DualSPHysics does the same). Lennard-Jones
 // particles (kind 2) have zero density rate, so they keep their density; they are not
@@ -21,7 +22,6 @@ enum ErrorFlags : uint32_t { kErrOutside = 1u, kErrNonFinite = 2u };
 struct StageArgs {
   double3v* pos_a;
   float4v* velrho_a;
-  double3v* pos_b;
   float4v* velrho_b;
   float4v* poscell;
   const float4v* ace;
@@ -46,7 +46,6 @@ HYDROSPH_HD float clamp_boundary_density(const StageArgs& s, uint32_t i, float r
 
 HYDROSPH_HD void boundary_half_step(const StageArgs& s, uint32_t i, float rho_pred) {
   const float rho = clamp_boundary_density(s, i, rho_pred);
-  s.pos_b[i] = s.pos_a[i];
   s.velrho_b[i] = float4v{0.f, 0.f, 0.f, rho};
   if (!finite_hd(rho)) raise_flag(s.error_flag, kErrNonFinite);
 }
@@ -71,7 +70,6 @@ struct Predictor {
       const double3v x0 = s.pos_a[i];
       const double3v x{x0.x + double(u.x) * (0.5 * s.dt), x0.y + double(u.y) * (0.5 * s.dt),
                        x0.z + double(u.z) * (0.5 * s.dt)};
-      s.pos_b[i] = x;
       s.velrho_b[i] = v;
       s.poscell[i] = grid.relocate_in_cell(x, cell);
       if (!finite4(v)) raise_flag(s.error_flag, kErrNonFinite);

@@ -9,21 +9,27 @@
 
 namespace hydrosph {
 
-// Device bytes per particle: state A and B and a spare for the sort (3 x 24 B positions,
-// 5 float4 arrays: velrho A, B, spare, poscell, ace), dt terms (8), mass + spare (8), kind
-// + spare (2), group, id, int spare (12), sort keys/permutation with their spares (16).
-constexpr size_t kDeviceBytesPerParticle = 3 * 24 + 5 * 16 + 8 + 8 + 2 + 12 + 16;
+// Device bytes per particle: the position and its spare (2 x 24 B; the spare also holds
+// the predicted velocity-density and the time-step terms between sorts), 3 float4 arrays
+// (velrho, poscell, ace; ace is the float4 spare of the sort), mass + spare (8), kind +
+// spare (2), group, id, int spare (12), sort keys/permutation with their spares (16).
+// Inlets, outlets and sections add x_n (24 B), SPS its stress (24 B), no-slip walls
+// their velocity (16 B), MPI the halo mask and its spare (2 B).
+constexpr size_t kDeviceBytesPerParticle = 2 * 24 + 3 * 16 + 8 + 2 + 12 + 16;
 
 // Cells of at least the kernel support 2h. Along a periodic axis the cell size divides the
 // period exactly, so that wrapped cells line up.
-// reach = 2 (cells of h, a 5^d stencil) tests (5/6)^d of the candidates of reach = 1 (cells
-// of 2h, 3^d): 58 % in 3D. HYDROSPH_CELLS_PER_SUPPORT=1|2 overrides (benchmarks).
-inline int cells_per_support(const CaseConfig& c) {
+// reach = 1 (cells of 2h, the 3^d stencil) by default: measured on an H100 (SPHERIC 2,
+// 1 M particles, docs/benchmarks.md) it gives 5.6e8 force-evaluations/s against 2.7e8 for
+// reach = 2 (cells of h, 5^d stencil: 58 % of the candidates in 3D, but 25 row ranges
+// instead of 9 and a table 8 times larger), which won only 8 % on the 2-core CPU.
+// HYDROSPH_CELLS_PER_SUPPORT=1|2 overrides (benchmarks).
+inline int cells_per_support(const CaseConfig&) {
   if (const char* e = std::getenv("HYDROSPH_CELLS_PER_SUPPORT")) {
     const int r = std::atoi(e);
     if (r == 1 || r == 2) return r;
   }
-  return c.dimension == 3 ? 2 : 1;
+  return 1;
 }
 
 inline CellGrid make_cell_grid(const CaseConfig& c, int reach) {

@@ -26,6 +26,9 @@ size_t estimate_device_bytes(const Case& c) {
   const size_t cap = derived_capacity(c);  // arrays are allocated for the capacity
   size_t extra = 0;  // arrays of optional models (solver_impl.h allocate)
   if (c.config.viscosity == ViscosityType::laminar_sps) extra += cap * 24;  // SPS tau
+  if (c.inlets.size() + c.outlets.size() + c.probes.sections() > 0) extra += cap * 24;  // x_n
+  if (c.config.viscosity != ViscosityType::artificial && c.config.wall_velocity == WallVelocity::adami2012)
+    extra += cap * 16;  // no-slip wall velocity
   if (c.config.friction == BoundaryFriction::no_tangential) extra += c.particles.size() * 16;  // normals
   return estimate_bytes(cap, g.ncells, samples) + extra + c.planes.size() * 32;
 }

@@ -190,7 +190,7 @@ class SolverImpl final : public Solver {
     if (multi_) exchange_begin();
     sort_by_cell();
     if (multi_) exchange_map();
-    forces(velrho_a_);
+    forces(velrho_a_.data());
     const double dt_star = time_step();
     if (sample) *sample = sample_probes();
     double dt;
@@ -204,16 +204,15 @@ class SolverImpl final : public Solver {
     if (remaining > 0 && dt >= remaining) dt = remaining;  // land on t_end exactly
     last_dt_ = dt;
     if (sample) sample->dt = dt;
-    StageArgs sa{pos_a_.data(), velrho_a_.data(), pos_b_.data(), velrho_b_.data(),
+    StageArgs sa{pos_a_.data(), velrho_a_.data(), velrho_b(),
                  poscell_.data(), ace_.data(), kind_.data(), flag_.data(), dt,
                  float(cfg_.rho0), multi_ ? halo_.data() : nullptr};
     B::for_each(n_, Predictor{sa, grid_, cfg_.integrator == IntegratorType::predictor_corrector});
     if (multi_) exchange_predicted();
-    forces(velrho_b_);
+    forces(velrho_b());
     const double dt_2star = cfg_.integrator == IntegratorType::predictor_corrector ? time_step() : 0;
-    // x_n for the crossing tests of the open boundaries and sections (pos_spare_ is free
-    // between sorts)
-    if (open_) B::copy(pos_spare_.data(), pos_a_.data(), size_t(n_) * sizeof(double3v));
+    // x_n for the crossing tests of the open boundaries and sections
+    if (open_) B::copy(pos_old_.data(), pos_a_.data(), size_t(n_) * sizeof(double3v));
     if (cfg_.integrator == IntegratorType::predictor_corrector)
       B::for_each(n_, CorrectorPC{sa, grid_});
     else
@@ -231,7 +230,7 @@ class SolverImpl final : public Solver {
     if (multi_) exchange_begin();
     sort_by_cell();
     if (multi_) exchange_map();
-    forces(velrho_a_);
+    forces(velrho_a_.data());
     const double dt = time_step();
     ProbeSample s = sample_probes();
     s.dt = dt;
@@ -293,14 +292,12 @@ class SolverImpl final : public Solver {
   void allocate() {
     const uint32_t n = cap_;
     pos_a_.allocate(n, tally_);
-    pos_b_.allocate(n, tally_);
-    pos_spare_.allocate(n, tally_);
+    pos_spare_.allocate(n, tally_);  // also velrho_b and dtterm between sorts
+    if (open_) pos_old_.allocate(n, tally_);
     velrho_a_.allocate(n, tally_);
-    velrho_b_.allocate(n, tally_);
-    f4_spare_.allocate(n, tally_);
+
     poscell_.allocate(n, tally_);
     ace_.allocate(n, tally_);
-    dtterm_.allocate(n, tally_);
     mass_.allocate(n, tally_);
     mass_spare_.allocate(n, tally_);
     kind_.allocate(n, tally_);
@@ -369,10 +366,11 @@ class SolverImpl final : public Solver {
     const uint32_t* perm = perm_.data();
     B::for_each(n_, Gather<double3v>{pos_spare_.data(), pos_a_.data(), perm});
     pos_a_.swap(pos_spare_);
-    B::for_each(n_, Gather<float4v>{f4_spare_.data(), velrho_a_.data(), perm});
-    velrho_a_.swap(f4_spare_);
-    B::for_each(n_, Gather<float4v>{f4_spare_.data(), poscell_.data(), perm});
-    poscell_.swap(f4_spare_);
+    // ace is dead until the next force evaluation: it is the float4 spare of the sort
+    B::for_each(n_, Gather<float4v>{ace_.data(), velrho_a_.data(), perm});
+    velrho_a_.swap(ace_);
+    B::for_each(n_, Gather<float4v>{ace_.data(), poscell_.data(), perm});
+    poscell_.swap(ace_);
     B::for_each(n_, Gather<float>{mass_spare_.data(), mass_.data(), perm});
     mass_.swap(mass_spare_);
     B::for_each(n_, Gather<uint8_t>{kind_spare_.data(), kind_.data(), perm});
@@ -394,10 +392,10 @@ class SolverImpl final : public Solver {
     }
   }
 
-  void forces(DeviceArray<B, float4v>& velrho) {
+  void forces(const float4v* velrho) {
     if (no_slip_) {
       dispatch_kernel_only(cfg_, [&](auto kern) {
-        B::for_each(n_, NoSlipGhostVelocity<decltype(kern)>{poscell_.data(), velrho.data(), kind_.data(),
+        B::for_each(n_, NoSlipGhostVelocity<decltype(kern)>{poscell_.data(), velrho, kind_.data(),
                                                             cell_start_.data(), ghost_.data(), grid_,
                                                             kern, phys_.support2});
       });
@@ -405,13 +403,13 @@ class SolverImpl final : public Solver {
     if (sps_) {
       // SPS stresses of this state, before the forces that take their divergence
       dispatch_kernel_only(cfg_, [&](auto kern) {
-        B::for_each(n_, SpsStress<decltype(kern)>{poscell_.data(), velrho.data(), mass_.data(), kind_.data(),
+        B::for_each(n_, SpsStress<decltype(kern)>{poscell_.data(), velrho, mass_.data(), kind_.data(),
                                                   cell_start_.data(), tau_.data(), grid_, kern,
                                                   phys_.support2, phys_.sps});
       });
     }
-    ForcesArgs fa{poscell_.data(), velrho.data(), mass_.data(), kind_.data(), cell_start_.data(),
-                  ace_.data(), dtterm_.data(), no_slip_ ? ghost_.data() : nullptr,
+    ForcesArgs fa{poscell_.data(), velrho, mass_.data(), kind_.data(), cell_start_.data(),
+                  ace_.data(), dtterm(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
                   probes_.forces() > 0, multi_ ? halo_.data() : nullptr,
                   normal_by_id_.size() ? normal_by_id_.data() : nullptr, id_.data()};
@@ -423,7 +421,7 @@ class SolverImpl final : public Solver {
   }
 
   double time_step() {
-    const float2v m = B::max2(dtterm_.data(), n_, ws_);
+    const float2v m = B::max2(dtterm(), n_, ws_);
     float v[2] = {m.x, m.y};
     comm_->max(v, 2);  // the global dt: the largest terms over the ranks
     return adaptive_time_step(cfg_, v[0], v[1]);
@@ -532,7 +530,7 @@ class SolverImpl final : public Solver {
     const uint8_t* hl = multi_ ? halo_.data() : nullptr;
     std::vector<double> dv(sections_.size());
     for (size_t q = 0; q < sections_.size(); ++q) {
-      SectionCrossing sc{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), kind_.data(),
+      SectionCrossing sc{pos_old_.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), kind_.data(),
                          sections_[q], {0, 0, 0}, hl};
       for (int a = 0; a < 3; ++a) sc.period[a] = grid_.periodic[a] ? grid_.length[a] : 0.0;
       dv[q] = B::sum(n_, sc);
@@ -540,7 +538,7 @@ class SolverImpl final : public Solver {
     if (!dv.empty()) comm_->sum(dv.data(), int(dv.size()));
     for (size_t q = 0; q < dv.size(); ++q) clock_.section_volume[q] += dv[q];
     B::fill_zero(counters_.data(), 2 * sizeof(uint32_t));
-    OpenBoundaryArgs oa{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), kind_.data(),
+    OpenBoundaryArgs oa{pos_old_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), kind_.data(),
                         spawning ? keys_alt_.data() : nullptr, counters_.data(), grid_.ncells, hl};
     B::for_each(n_, OpenBoundaryStage{oa, zs});
     if (spawning) B::exclusive_scan(keys_alt_.data(), perm_alt_.data(), n_, counters_.data() + 1, ws_);
@@ -561,7 +559,7 @@ class SolverImpl final : public Solver {
     // ids: the case's rows, then every spawned particle in rank order within a step
     const long long first_id = (long long)n0_ + clock_.spawned + comm_->exclusive_sum(spawned);
     if (spawned) {
-      B::for_each(n_, SpawnCopies{pos_spare_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(),
+      B::for_each(n_, SpawnCopies{pos_old_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(),
                                   mass_.data(), kind_.data(), group_.data(), id_.data(), keys_alt_.data(),
                                   perm_alt_.data(), flag_.data(), n_, int32_t(first_id), grid_, zs});
       if (multi_) B::fill_zero(halo_.data() + n_, spawned);
@@ -707,7 +705,7 @@ class SolverImpl final : public Solver {
       const uint32_t n = n_send_[side];
       ensure(pred_dev_, n);
       if (n)
-        B::for_each(n, PackPredicted{send_idx_[side].data(), pos_b_.data(), velrho_b_.data(), pred_dev_.data()});
+        B::for_each(n, PackPredicted{send_idx_[side].data(), poscell_.data(), velrho_b(), pred_dev_.data()});
       std::vector<PredictedRecord> out(n);
       if (n) pred_dev_.download(out.data(), n);
       const std::vector<char> in = comm_->exchange(out.data(), n * sizeof(PredictedRecord), side == 0 ? left : right,
@@ -719,8 +717,7 @@ class SolverImpl final : public Solver {
       if (m) {
         ensure(pred_dev_, m);
         B::to_device(pred_dev_.data(), in.data(), in.size());
-        B::for_each(m, UnpackPredicted{pred_dev_.data(), halo_slot_.data() + offset, pos_b_.data(), velrho_b_.data(),
-                                       poscell_.data(), grid_});
+        B::for_each(m, UnpackPredicted{pred_dev_.data(), halo_slot_.data() + offset, velrho_b(), poscell_.data()});
       }
       offset += m;
     }
@@ -808,13 +805,18 @@ class SolverImpl final : public Solver {
   double last_dt_ = 0;
   MemoryTally tally_;
   typename B::Workspace ws_;
-  DeviceArray<B, double3v> pos_a_, pos_b_, pos_spare_;
+  // pos_spare_ is the sort's spare and, between sorts, holds velrho_b (16 B) and dtterm
+  // (8 B) of every particle: the predicted state and the time-step terms live only from
+  // the first force evaluation of a step to its corrector. pos_old_ (x_n) exists only
+  // with inlets, outlets or sections.
+  DeviceArray<B, double3v> pos_a_, pos_spare_, pos_old_;
+  float4v* velrho_b() { return reinterpret_cast<float4v*>(pos_spare_.data()); }
+  float2v* dtterm() { return reinterpret_cast<float2v*>(velrho_b() + pos_spare_.size()); }
   bool no_slip_ = false, sps_ = false;
   DeviceArray<B, SymTensor> tau_;   // laminar_sps only
   DeviceArray<B, LjPlane> planes_;  // only when the case has /planes
   uint32_t nplanes_ = 0;
-  DeviceArray<B, float4v> velrho_a_, velrho_b_, f4_spare_, poscell_, ace_, ghost_;
-  DeviceArray<B, float2v> dtterm_;
+  DeviceArray<B, float4v> velrho_a_, poscell_, ace_, ghost_;
   DeviceArray<B, float> mass_, mass_spare_;
   DeviceArray<B, uint8_t> kind_, kind_spare_;
   DeviceArray<B, int32_t> group_, id_, i32_spare_;
