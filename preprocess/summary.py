@@ -14,7 +14,7 @@ import numpy as np
 #: and permutation with spares 16, sort workspace 8. Optional models add their arrays
 #: (solver_common.cpp ``estimate_device_bytes``): the solver's ``--check`` is the reference.
 BYTES_PER_PARTICLE = 2 * 24 + 3 * 16 + 8 + 2 + 12 + 16 + 8
-#: Cell start table of the uniform grid (cells of size h in 3D, 2h in 2D), one uint32 per cell.
+#: Cell start table of the uniform grid (cells of size 2h), one uint32 per cell.
 BYTES_PER_CELL = 4
 #: One probe sample (a point probe, or one dp/2 step of a gauge line).
 BYTES_PER_PROBE_SAMPLE = 48
@@ -118,8 +118,7 @@ def estimate_gpu_bytes(
     ``peak_device_bytes`` of results.h5."""
     ext = np.asarray(domain_max, dtype=float) - np.asarray(domain_min, dtype=float)
     axes = [0, 2] if dim == 2 else [0, 1, 2]
-    cell = h if dim == 3 else 2.0 * h  # grid_setup.h cells_per_support: 2 in 3D, 1 in 2D
-    cells = int(np.prod(np.maximum(1, np.ceil(ext[axes] / cell))))
+    cells = int(np.prod(np.maximum(1, np.ceil(ext[axes] / (2.0 * h)))))  # cells of 2h
     return int(
         n_particles * BYTES_PER_PARTICLE
         + (cells + 1) * BYTES_PER_CELL
