@@ -97,7 +97,11 @@ class SolverImpl final : public Solver {
       cap_ = rank_capacity(c);
     }
     if (open_) sections_ = make_sections(c);
-    const size_t need = estimate_device_bytes(c);
+    size_t need = estimate_device_bytes(c);
+    if (multi_) {  // a rank allocates for its own capacity, and the whole cell table
+      const size_t table = (size_t(grid_.ncells) + 1) * sizeof(uint32_t);
+      need = table + size_t(double(need - std::min(need, table)) * double(cap_) / double(derived_capacity(c)));
+    }
     size_t avail = B::free_memory();
     // HYDROSPH_MEMORY_LIMIT_MB caps what the solver may take (a GPU shared with others, and
     // the tests of this check).
