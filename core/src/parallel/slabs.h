@@ -11,6 +11,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,20 @@ struct Slabs {
   }
 };
 
+// The cell layer along `axis` of a coordinate (clamped to the grid, as locate() clamps).
+inline int layer_of(const CellGrid& g, int axis, double coord) {
+  const int l = int(std::floor((coord - g.origin[axis]) / double(g.cs[axis])));
+  return std::max(0, std::min(g.n[axis] - 1, l));
+}
+
+// Particles of the case in each cell layer along `axis`.
+inline std::vector<size_t> case_layer_counts(const Case& c, const CellGrid& g, int axis) {
+  std::vector<size_t> count(size_t(g.n[axis]), 0);
+  for (size_t i = 0; i < c.particles.size(); ++i)
+    ++count[size_t(layer_of(g, axis, c.particles.position[3 * i + size_t(axis)]))];
+  return count;
+}
+
 // The longest non-periodic active axis; its layers cut so that each rank holds about the
 // same number of particles of the case. Throws InputError when a slab would be narrower
 // than its halo (ghosts would then come from beyond the neighbouring rank).
@@ -46,13 +61,7 @@ inline Slabs make_slabs(const Case& c, const CellGrid& g, int ranks, int halo) {
     }
   if (best < 0) throw InputError("mpi: every axis is periodic; the slab decomposition needs a non-periodic one");
   const int n = g.n[s.axis];
-  std::vector<double> count(size_t(n), 0.0);
-  const auto& p = c.particles.position;
-  for (size_t i = 0; i < c.particles.size(); ++i) {
-    const double v = p[3 * i + size_t(s.axis)] - g.origin[s.axis];
-    const int l = std::max(0, std::min(n - 1, int(v / double(g.cs[s.axis]))));
-    count[size_t(l)] += 1;
-  }
+  const std::vector<size_t> count = case_layer_counts(c, g, s.axis);
   const double total = double(c.particles.size());
   s.first.assign(size_t(ranks) + 1, n);
   s.first[0] = 0;

@@ -162,8 +162,9 @@ void validate_open_boundaries(const Case& c, const std::string& w) {
         fail(w, b < ni ? "/inlets/box_min, box_max" : "/outlets/box_min, box_max",
              "zones '" + name_of(a) + "' and '" + name_of(b) + "' overlap (a particle may belong to one zone only)");
   // every generation half starts with fluid in it (docs/formats.md)
+  const OpenBoundaryZones zones0 = make_open_boundary_zones(c, 0);
   for (size_t q = 0; q < ni; ++q) {
-    InletZone z = make_open_boundary_zones(c, 0).inlet[q];
+    const InletZone& z = zones0.inlet[q];
     bool any = false;
     const CaseParticles& p = c.particles;
     for (size_t i = 0; i < p.size() && !any; ++i) {

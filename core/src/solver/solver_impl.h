@@ -144,12 +144,7 @@ class SolverImpl final : public Solver {
   // the halo layers on both sides. A rank that outgrows it stops the run with a message.
   uint32_t rank_capacity(const Case& c) const {
     const size_t global = derived_capacity(c);
-    const int a = slabs_.axis, n = grid_.n[a];
-    std::vector<size_t> layer(size_t(n), 0);
-    for (size_t i = 0; i < c.particles.size(); ++i) {
-      const double v = c.particles.position[3 * i + size_t(a)] - grid_.origin[a];
-      ++layer[size_t(std::max(0, std::min(n - 1, int(v / double(grid_.cs[a])))))];
-    }
+    const std::vector<size_t> layer = case_layer_counts(c, grid_, slabs_.axis);
     const size_t densest = *std::max_element(layer.begin(), layer.end());
     const size_t share = 2 * (global + size_t(comm_->size()) - 1) / size_t(comm_->size());
     return uint32_t(std::min(global + 2 * size_t(slabs_.halo) * densest * 2,
@@ -580,9 +575,7 @@ class SolverImpl final : public Solver {
 
   bool owns_point(const double3v& x) const {
     const int a = slabs_.axis;
-    const double v = (a == 0 ? x.x : a == 1 ? x.y : x.z) - grid_.origin[a];
-    const int l = std::max(0, std::min(grid_.n[a] - 1, int(std::floor(v / double(grid_.cs[a])))));
-    return slabs_.owner(l) == comm_->rank();
+    return slabs_.owner(layer_of(grid_, a, a == 0 ? x.x : a == 1 ? x.y : x.z)) == comm_->rank();
   }
 
   void count_global() {
