@@ -316,6 +316,17 @@ class Outlet:
 
 
 @dataclass
+class Decomposition:
+    """/decomposition (formats.md): the cell-to-rank map of a run on ``ranks`` MPI ranks.
+    ``cell_rank`` (nz, ny, nx) paints a uniform block grid laid over the solver's cell grid;
+    each cell takes the rank of the block that holds its centre."""
+
+    ranks: int
+    cell_rank: np.ndarray  # (nz, ny, nx) integers in [0, ranks)
+    method: str = ""
+
+
+@dataclass
 class Case:
     particles: dict
     config: dict
@@ -325,6 +336,7 @@ class Case:
     planes: dict = field(default_factory=dict)  # /planes: name, point, normal
     inlets: list[Inlet] = field(default_factory=list)
     outlets: list[Outlet] = field(default_factory=list)
+    decomposition: Decomposition | None = None
 
 
 def derived_capacity(n0: int, inlets, dp: float, dim: int, t_end: float) -> int:
@@ -556,6 +568,42 @@ def _check_sections(pr: Probes, dim: int) -> None:
             raise _err(where, "edge_u and edge_v are parallel: the rectangle has no area")
 
 
+def _check_decomposition(d: Decomposition, dim: int) -> None:
+    """/decomposition (formats.md): ranks >= 1; cell_rank a 3-D integer block grid
+    (ny = 1 in 2D) of values in [0, ranks), every rank owning at least one block."""
+    r = d.ranks
+    if isinstance(r, bool) or not isinstance(r, int | np.integer) or r < 1:
+        raise _err(
+            "/decomposition attribute 'ranks'",
+            f"expected the MPI rank count the map is made for (an integer >= 1), got {r!r}",
+        )
+    m = np.asarray(d.cell_rank)
+    where = "/decomposition/cell_rank"
+    if m.dtype.kind not in "iu":
+        raise _err(where, f"expected an integer dataset (int32), got dtype {m.dtype}")
+    if m.ndim != 3 or min(m.shape) < 1:
+        raise _err(
+            where, f"expected a 3-D block grid nz x ny x nx (each >= 1), got shape {m.shape}"
+        )
+    if dim == 2 and m.shape[1] != 1:
+        raise _err(where, f"expected shape nz x 1 x nx in a 2D case (the x-z plane), got {m.shape}")
+    bad = (m < 0) | (m >= r)
+    if np.any(bad):
+        z, y, x = (int(i) for i in np.argwhere(bad)[0])
+        raise _err(
+            where,
+            f"block [{z}, {y}, {x}] (z, y, x) has rank {int(m[z, y, x])}, expected 0 to {r - 1} "
+            f"(attribute ranks = {r})",
+        )
+    missing = sorted(set(range(int(r))) - set(np.unique(m).tolist()))
+    if missing:
+        raise _err(
+            where,
+            f"rank {missing[0]} owns no block; every rank of the {r} (attribute ranks) must "
+            "own at least one",
+        )
+
+
 def _check_names(names, where):
     for n in names:
         if not isinstance(n, str) or not n:
@@ -573,9 +621,10 @@ def validate_case(
     planes: dict | None = None,
     inlets=(),
     outlets=(),
+    decomposition: Decomposition | None = None,
 ) -> dict:
-    """Check particles, /config, /probes, /planes, /inlets and /outlets together; return
-    the coerced config."""
+    """Check particles, /config, /probes, /planes, /inlets, /outlets and /decomposition
+    together; return the coerced config."""
     cfg = validate_config(config)
     dim = cfg["dimension"]
     lo, hi = cfg["domain_min"], cfg["domain_max"]
@@ -653,6 +702,8 @@ def validate_case(
         _check_outlets(list(outlets), cfg)
     if inlets or outlets:
         _check_zones(list(inlets), list(outlets), cfg)
+    if decomposition is not None:
+        _check_decomposition(decomposition, dim)
     if probes is not None:
         _check_names(probes.gauge_names, "/probes/gauges/name")
         _check_names(probes.point_names, "/probes/points/name")
@@ -719,12 +770,22 @@ def write_case_file(
     planes: dict | None = None,
     inlets=(),
     outlets=(),
+    decomposition: Decomposition | None = None,
 ) -> None:
     """Validate and write case.h5 atomically: a temporary file in the same folder, renamed
     over ``path`` only when complete; nothing is left behind on error. ``planes``: dict of
-    name, point, normal (/planes); ``inlets``, ``outlets``: lists of Inlet, Outlet."""
+    name, point, normal (/planes); ``inlets``, ``outlets``: lists of Inlet, Outlet;
+    ``decomposition``: the cell-to-rank map (/decomposition)."""
     inlets, outlets = list(inlets), list(outlets)
-    cfg = validate_case(particles, config, probes, planes=planes, inlets=inlets, outlets=outlets)
+    cfg = validate_case(
+        particles,
+        config,
+        probes,
+        planes=planes,
+        inlets=inlets,
+        outlets=outlets,
+        decomposition=decomposition,
+    )
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".part", dir=folder)
@@ -812,6 +873,15 @@ def write_case_file(
                         ds, data=np.array([getattr(o, ds) for o in outlets], dtype=np.float64)
                     )
                     g[ds].attrs["units"] = "m"
+            if decomposition is not None:
+                g = f.create_group("decomposition")
+                g.attrs["ranks"] = np.int64(decomposition.ranks)
+                if decomposition.method:
+                    g.attrs["method"] = decomposition.method
+                ds = g.create_dataset(
+                    "cell_rank", data=np.asarray(decomposition.cell_rank, dtype=np.int32)
+                )
+                ds.attrs["units"] = "1"
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -893,10 +963,32 @@ def read_case_file(path) -> Case:
                 probes.section_edge_u = list(_float_rows(f, "probes/sections/edge_u"))
                 probes.section_edge_v = list(_float_rows(f, "probes/sections/edge_v"))
                 probes.section_normals = list(_float_rows(f, "probes/sections/normal"))
+        decomposition = _read_decomposition(f) if "decomposition" in f else None
         title = _to_str(f.attrs.get("title", ""))
         created_by = _to_str(f.attrs.get("created_by", ""))
-    cfg = validate_case(particles, config, probes, planes=planes, inlets=inlets, outlets=outlets)
-    return Case(particles, cfg, probes, title, created_by, planes, inlets, outlets)
+    cfg = validate_case(
+        particles,
+        config,
+        probes,
+        planes=planes,
+        inlets=inlets,
+        outlets=outlets,
+        decomposition=decomposition,
+    )
+    return Case(particles, cfg, probes, title, created_by, planes, inlets, outlets, decomposition)
+
+
+def _read_decomposition(f) -> Decomposition:
+    g = f["decomposition"]
+    if "ranks" not in g.attrs:
+        raise _err("/decomposition attribute 'ranks'", "required attribute is missing")
+    if "cell_rank" not in g:
+        raise _err("/decomposition/cell_rank", "required dataset is missing")
+    r = np.asarray(g.attrs["ranks"])
+    if r.shape != () or r.dtype.kind not in "iu":
+        raise _err("/decomposition attribute 'ranks'", f"expected one integer, got {r!r}")
+    method = _to_str(g.attrs.get("method", ""))
+    return Decomposition(int(r), g["cell_rank"][()], method if isinstance(method, str) else "")
 
 
 def _require(f, group, names):

@@ -2,8 +2,9 @@
 //   hydrosph-solve CASE.h5 [-o results.h5] [--backend auto|cpu|cuda] [--device N]
 //                  [--restart checkpoint.h5] [--check] [--quiet] [--threads N] [--max-steps N]
 // Exit codes: 0 done, 2 bad input, 3 blow-up, 4 resources (memory, device), 1 other.
-// Under mpirun (one rank per GPU) the ranks split the domain in slabs; a failure that
-// only one rank sees ends the whole job (MPI_Abort) with that rank's message.
+// Under mpirun (one rank per GPU) the ranks split the domain by the case's cell-to-rank map
+// (/decomposition) or in slabs; a failure that only one rank sees ends the whole job
+// (MPI_Abort) with that rank's message.
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -112,9 +113,18 @@ int main(int argc, char** argv) {
     ro.restart_path = restart;
     so.comm = comm.get();
     auto solver = make_solver(c, backend, so);
-    if (ranks > 1 && rank == 0 && !ro.quiet)
-      std::fprintf(stderr, "hydrosph-solve: %d ranks, slabs of cell layers; halo transport %s\n", ranks,
-                   comm->transport().c_str());
+    if (rank == 0 && !ro.quiet) {
+      const CaseDecomposition& d = c.decomposition;
+      const std::string how = !d.present() ? "slabs of cell layers balanced by particle count"
+                                           : "the case's cell-to-rank map (/decomposition" +
+                                                 (d.method.empty() ? "" : ", method '" + d.method + "'") + ")";
+      if (ranks > 1)
+        std::fprintf(stderr, "hydrosph-solve: %d ranks, %s; halo transport %s\n", ranks, how.c_str(),
+                     comm->transport().c_str());
+      else if (d.present())
+        std::fprintf(stderr, "hydrosph-solve: one rank: the case's /decomposition (made for %d ranks) is not used\n",
+                     d.ranks);
+    }
     run_case(c, *solver, ro);
     return 0;
   } catch (const InputError& e) {

@@ -25,6 +25,17 @@ def _planes(f, normal, point=(0.0, 0.0, 0.0), strength=True):
         f["config"].attrs["lj_strength"] = 5 * 9.81 * 0.3
 
 
+def _decomposition(f, cell_rank, ranks=2):
+    """A /decomposition group (formats.md): attribute ranks (None: left out), cell_rank."""
+    g = f.create_group("decomposition")
+    if ranks is not None:
+        g.attrs["ranks"] = np.int64(ranks)
+    g["cell_rank"] = cell_rank
+
+
+_HALVES = np.array([[[0, 1]]], np.int32)  # 1 x 1 x 2 blocks: x halves on 2 ranks
+
+
 def _expect_refusal(tmp_path, case, *needles):
     r = run_solver(case, "-o", str(tmp_path / "out" / "results.h5"))
     assert r.returncode == 2, (r.returncode, r.stderr)
@@ -107,6 +118,34 @@ def _edit(case, fn):
             ),
             ["'sps_smagorinsky'", ">= 0"],
         ),
+        (
+            lambda f: _decomposition(f, np.array([[[0, 2]]], np.int32)),
+            ["/decomposition/cell_rank", "block [0, 0, 1]", "rank 2", "expected 0 to 1"],
+        ),
+        (
+            lambda f: _decomposition(f, np.array([[[-1, 1]]], np.int32)),
+            ["/decomposition/cell_rank", "rank -1", "expected 0 to 1"],
+        ),
+        (
+            lambda f: _decomposition(f, np.array([[0, 1]], np.int32)),
+            ["/decomposition/cell_rank", "3-D block grid nz x ny x nx"],
+        ),
+        (
+            lambda f: _decomposition(f, np.zeros((1, 2, 2), np.int32) + [0, 1]),
+            ["/decomposition/cell_rank", "nz x 1 x nx in a 2D case", "ny = 2"],
+        ),
+        (
+            lambda f: _decomposition(f, _HALVES.astype(np.float64)),
+            ["/decomposition/cell_rank", "expected an integer dataset"],
+        ),
+        (
+            lambda f: _decomposition(f, _HALVES, ranks=None),
+            ["/decomposition attribute 'ranks'", "missing"],
+        ),
+        (
+            lambda f: _decomposition(f, _HALVES, ranks=3),
+            ["/decomposition/cell_rank", "rank 2 owns no block"],
+        ),
     ],
     ids=[
         "missing-field",
@@ -135,6 +174,13 @@ def _edit(case, fn):
         "lj-r0-beyond-support",
         "sps-without-nu",
         "negative-smagorinsky",
+        "decomposition-value-out-of-range",
+        "decomposition-negative-value",
+        "decomposition-wrong-rank-of-array",
+        "decomposition-2d-with-ny-2",
+        "decomposition-float-dtype",
+        "decomposition-without-ranks",
+        "decomposition-rank-without-block",
     ],
 )
 def test_bad_case_is_refused(solver, tmp_path, edit, needles):

@@ -1,7 +1,10 @@
-"""Domain decomposition over MPI ranks (slabs of cell layers, halo exchange, migration):
-the same case on 1, 2 and 4 ranks (`mpirun --oversubscribe`, CPU backend, one thread per
-rank), inlets and outlets across ranks, restart on the same rank count, and a killed rank
-ending the job."""
+"""Domain decomposition over MPI ranks (a cell-to-rank map: slabs of cell layers by
+default or the case's /decomposition; halo exchange, migration): the same case on 1, 2
+and 4 ranks (`mpirun --oversubscribe`, CPU backend, one thread per rank), with slabs and
+with maps slabs cannot express (checkerboards whose ranks touch at corners, an L-shaped
+split at the solver's own cell resolution), inlets and outlets across ranks, restart on
+the same rank count, a map for another rank count refused, and a killed rank ending the
+job."""
 
 import os
 import shutil
@@ -86,7 +89,7 @@ def dam_break_runs(mpi_solver, tmp_path_factory):
         p = f.create_group("probes/points")
         p["name"] = np.array(["P1"], dtype=h5py.string_dtype())
         p["position"] = np.array([[0.2, 0.0, 0.02]])
-    out = {}
+    out = {"case": case, "dir": d}
     for n in (1, 2, 4):
         r = run(case, d / f"r{n}" / "results.h5", n)
         assert r.returncode == 0, (n, r.stderr)
@@ -104,6 +107,10 @@ def test_same_case_on_several_ranks(dam_break_runs, ranks):
     front by O(dp)."""
     a, b = dam_break_runs[1], dam_break_runs[ranks]
     assert b["ranks"] == ranks
+    assert_same_as_one_rank(a, b)
+
+
+def assert_same_as_one_rank(a, b):
     np.testing.assert_array_equal(a["n_particles"], b["n_particles"])
     np.testing.assert_array_equal(a["id"], b["id"])
     assert len(a["dt"]) == len(b["dt"])
@@ -115,6 +122,158 @@ def test_same_case_on_several_ranks(dam_break_runs, ranks):
     scale = {"points/velocity": np.sqrt(9.81 * 2 * 0.146), "gauges/level": dp}
     for k, v in a["probes"].items():
         np.testing.assert_allclose(b["probes"][k], v, rtol=0, atol=1e-4 * scale[k], err_msg=k)
+
+
+def frames_until(path, t_max):
+    """(time, positions by id, kinetic energy) of every frame up to t_max."""
+    out = []
+    with h5py.File(path) as f:
+        for k in sorted(f["frames"]):
+            fr = f["frames"][k]
+            if fr.attrs["time"] <= t_max * (1 + 1e-9):
+                out.append((fr.attrs["time"], fr["position"][:][np.argsort(fr["id"][:])]))
+    return out
+
+
+def solver_cells(case):
+    """The solver's cell grid of a case (core/src/solver/grid_setup.h, no periodic axis):
+    ceil(L / 2h) cells of 2h (as float32) from domain_min per active axis."""
+    with h5py.File(case) as f:
+        c = f["config"].attrs
+        lo, hi, h, dim = c["domain_min"], c["domain_max"], float(c["h"]), int(c["dimension"])
+    n = [1 if (dim == 2 and a == 1) else int(np.ceil((hi[a] - lo[a]) / (2 * h))) for a in range(3)]
+    return np.array(lo, float), np.array(n), float(np.float32(2 * h))
+
+
+def add_map(case, cell_rank, ranks, method="user"):
+    """/decomposition (docs/formats.md): attribute ranks, cell_rank nz x ny x nx."""
+    with h5py.File(case, "a") as f:
+        g = f.create_group("decomposition")
+        g.attrs["ranks"] = np.int64(ranks)
+        g.attrs["method"] = method
+        g.create_dataset("cell_rank", data=np.asarray(cell_rank, np.int32)).attrs["units"] = "1"
+
+
+def expected_ranks(case, positions):
+    """The rank of each position by the map's rule: cell i of n along an axis takes block
+    floor((i + 1/2) B / n) of the B blocks."""
+    lo, n, cs = solver_cells(case)
+    with h5py.File(case) as f:
+        m = f["decomposition/cell_rank"][()]
+    blocks = np.array(m.shape[::-1])  # x, y, z
+    i = np.clip(np.floor((positions - lo) / cs).astype(np.int64), 0, n - 1)
+    b = ((2 * i + 1) * blocks) // (2 * n)
+    return m[b[:, 2], b[:, 1], b[:, 0]]
+
+
+def _checkerboard(case, ranks):
+    """4 x 4 coarse blocks over the x-z plane: 2 ranks alternate, 4 ranks take the four
+    parities; either way ranks meet at block corners."""
+    iz, ix = np.mgrid[0:4, 0:4]
+    m = (ix + iz) % 2 if ranks == 2 else ix % 2 + 2 * (iz % 2)
+    return m[:, None, :]
+
+
+def _l_shape_at_cell_resolution(case, ranks):
+    """One block per solver cell: rank 0 an L along the bed and the left wall (the column
+    and the bed), the rest a checkerboard of 3 x 2 cells between ranks 1 and 2."""
+    _, n, _ = solver_cells(case)
+    iz, ix = np.mgrid[0 : n[2], 0 : n[0]]
+    m = np.where((ix // 3 + iz // 2) % 2 == 0, 1, 2)
+    m[(ix < n[0] // 3) | (iz < n[2] // 5)] = 0
+    return m[:, None, :]
+
+
+@pytest.mark.parametrize(
+    "ranks,make_map",
+    [(2, _checkerboard), (4, _checkerboard), (3, _l_shape_at_cell_resolution)],
+    ids=["checkerboard-2", "checkerboard-4", "l-shape-cells-3"],
+)
+def test_arbitrary_cell_to_rank_map(dam_break_runs, tmp_path, ranks, make_map):
+    """A map slabs cannot express: the same particle counts, ids, mass and step count as
+    the 1-rank run, and every frame to t = 0.12 s within the position tolerance of
+    test_same_case_on_several_ranks (1e-3 dp), probes and kinetic energy likewise. The
+    checkerboards cut the column, so migrants (which join a cell behind its residents and
+    so change the order of the neighbour sums) start at t = 0.04 s, not at the surge's
+    crossing at 0.36 s as with slabs; the round-off then grows chaotically, measured
+    3.3e-7 m at 0.12 s and 2.0e-4 m (0.017 dp) at 0.4 s, so the end state is held to 0.05
+    dp only (a halo pair missed in one step shows at the next frame, above 1e-3 dp). At
+    the end every particle is held by the rank the map gives its cell (the checkpoint
+    records each particle's rank) and every rank holds some."""
+    case = tmp_path / "case.h5"
+    shutil.copy(dam_break_runs["case"], case)
+    add_map(case, make_map(case, ranks), ranks)
+    out = tmp_path / "results.h5"
+    r = run(case, out, ranks)
+    assert r.returncode == 0, r.stderr
+    a, b = dam_break_runs[1], final(out)
+    assert b["ranks"] == ranks
+    np.testing.assert_array_equal(a["n_particles"], b["n_particles"])
+    np.testing.assert_array_equal(a["id"], b["id"])
+    np.testing.assert_array_equal(a["total_mass"], b["total_mass"])
+    assert len(a["dt"]) == len(b["dt"])
+    dp = 0.146 / 12
+    # frames every 0.01 s, written at the first step at or after each multiple
+    early = frames_until(dam_break_runs["dir"] / "r1" / "results.h5", 0.125)
+    mine = frames_until(out, 0.125)
+    assert len(early) == len(mine) >= 12
+    for (t, p1), (_, p2) in zip(early, mine, strict=True):
+        assert np.abs(p1 - p2).max() < 1e-3 * dp, t
+    k = len(early)  # probe and diagnostic rows over the same times (probe_interval 0.01 s)
+    np.testing.assert_allclose(
+        b["kinetic_energy"][:k], a["kinetic_energy"][:k], rtol=1e-5, atol=1e-9
+    )
+    scale = {"points/velocity": np.sqrt(9.81 * 2 * 0.146), "gauges/level": dp}
+    for key, v in a["probes"].items():
+        np.testing.assert_allclose(
+            b["probes"][key][:k], v[:k], rtol=0, atol=1e-4 * scale[key], err_msg=key
+        )
+    assert np.abs(a["position"] - b["position"]).max() < 0.05 * dp
+    with h5py.File(tmp_path / "checkpoint.h5") as f:
+        pos, rank = f["position"][()], f["rank"][()]
+    np.testing.assert_array_equal(rank, expected_ranks(case, pos))
+    assert set(np.unique(rank)) == set(range(ranks))
+
+
+def test_map_log_lines_and_one_rank(mpi_solver, tmp_path):
+    """Under mpirun the map is announced; a run on one rank says it does not use it."""
+    case = tmp_path / "case.h5"
+    dam_break_2d(case, dp=0.146 / 8, t_end=0.01)
+    add_map(case, _checkerboard(case, 2), 2, method="checkerboard")
+    cmd = [str(solver_path()), str(case), "--threads", "1", "--backend", BACKEND]
+    r = subprocess.run(
+        [MPIRUN, "--oversubscribe", "-np", "2", *cmd, "-o", str(tmp_path / "r2" / "results.h5")],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    used = "2 ranks, the case's cell-to-rank map (/decomposition, method 'checkerboard')"
+    assert used in r.stderr, r.stderr
+    r = subprocess.run(
+        [*cmd, "-o", str(tmp_path / "r1" / "results.h5")],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "one rank: the case's /decomposition (made for 2 ranks) is not used" in r.stderr
+
+
+def test_map_for_another_rank_count_is_refused(mpi_solver, tmp_path):
+    """A map made for 4 ranks under mpirun -np 2: one message naming /decomposition ranks
+    and both counts, exit code 2, no results file."""
+    case = tmp_path / "case.h5"
+    dam_break_2d(case, dp=0.146 / 8, t_end=0.01)
+    add_map(case, _checkerboard(case, 4), 4)
+    r = run(case, tmp_path / "out" / "results.h5", 2)
+    assert r.returncode == 2, r.stderr
+    ours = [ln for ln in r.stderr.splitlines() if ln.startswith("hydrosph-solve")]
+    assert len(ours) == 1, r.stderr
+    assert "/decomposition attribute 'ranks' = 4" in ours[0] and "mpirun -np 2" in ours[0], ours
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
 def test_inlet_and_outlet_across_ranks(mpi_solver, tmp_path):
@@ -135,9 +294,12 @@ def test_inlet_and_outlet_across_ranks(mpi_solver, tmp_path):
     assert abs(int(a["deleted"][-1]) - int(b["deleted"][-1])) <= 0.02 * a["deleted"][-1]
 
 
-def test_restart_on_two_ranks_is_bit_identical(mpi_solver, tmp_path):
+@pytest.mark.parametrize("with_map", [False, True], ids=["slabs", "checkerboard"])
+def test_restart_on_two_ranks_is_bit_identical(mpi_solver, tmp_path, with_map):
     case = tmp_path / "case.h5"
     dam_break_2d(case, dp=0.146 / 12, t_end=0.15, checkpoint_interval=0.05)
+    if with_map:  # ranks meeting at corners, particles migrating from the start
+        add_map(case, _checkerboard(case, 2), 2)
     r = run(case, tmp_path / "full" / "results.h5", 2)
     assert r.returncode == 0, r.stderr
     r = run(case, tmp_path / "part" / "results.h5", 2, "--max-steps", "500")

@@ -113,6 +113,18 @@ struct CasePlanes {
   size_t size() const { return names.size(); }
 };
 
+// The cell-to-rank map of a run on `ranks` MPI ranks (/decomposition, optional): a block
+// grid of blocks[0] x blocks[1] x blocks[2] (x, y, z) laid uniformly over the solver's
+// cell grid; each cell takes the rank of the block that holds its centre
+// (parallel/decomposition.h). Without it the solver cuts slabs.
+struct CaseDecomposition {
+  int ranks = 0;  // 0: the case has no map
+  int blocks[3] = {0, 0, 0};
+  std::vector<int32_t> cell_rank;  // x fastest, then y, then z (the dataset is nz x ny x nx)
+  std::string method;              // informational
+  bool present() const { return ranks > 0; }
+};
+
 struct Case {
   CaseConfig config;
   CaseParticles particles;
@@ -120,6 +132,7 @@ struct Case {
   CasePlanes planes;
   CaseInlets inlets;
   CaseOutlets outlets;
+  CaseDecomposition decomposition;
   std::string path;    // as given on the command line
   std::string sha256;  // of the file; "" for cases built in memory
 };

@@ -23,9 +23,12 @@ class Comm {
   virtual unsigned bit_or(unsigned v) = 0;
   virtual long long exclusive_sum(long long v) = 0;  // sum over lower ranks
   virtual int broadcast(int v) = 0;                  // rank 0's value
-  // Sends `bytes` to rank `to` and receives what rank `from` sends (-1: none); the
-  // received size is exchanged first.
-  virtual std::vector<char> exchange(const void* data, size_t bytes, int to, int from) = 0;
+  // Sends out[k] to ranks[k] and receives what ranks[k] sends back, for every k at once
+  // (result k from ranks[k]). The neighbour relation must be symmetric: every rank lists
+  // the ranks that list it. Sizes go first; all sends and receives are nonblocking, so
+  // no order of neighbours can deadlock.
+  virtual std::vector<std::vector<char>> exchange(const std::vector<int>& ranks,
+                                                  const std::vector<std::vector<char>>& out) = 0;
   // Concatenates every rank's bytes on rank 0 in rank order (others get nothing).
   virtual std::vector<char> gather(const void* data, size_t bytes) = 0;
   // Ends every rank of the job with this exit code (a failure seen by one rank only).

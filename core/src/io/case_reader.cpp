@@ -265,6 +265,50 @@ void read_outlets(const std::string& file, hid_t f, CaseOutlets& out) {
   out.box_max = read_rows(f, "/outlets/box_max", w + "/box_max", out.size(), 3);
 }
 
+// /decomposition (optional): attribute ranks and a cell_rank block grid nz x ny x nx (ny = 1
+// in 2D) of values in [0, ranks), every rank present. Whether the map fits the run's rank
+// count is the solver's business (a one-rank run ignores it).
+void read_decomposition(const std::string& file, hid_t f, int dimension, CaseDecomposition& d) {
+  const std::string w = file + ": /decomposition";
+  h5::Handle g = h5::open_group(f, "/decomposition");
+  if (!h5::has_attr(g.id(), "ranks")) throw InputError(w + " attribute 'ranks': missing (required in the group)");
+  const long long ranks = h5::read_attr_int(g.id(), "ranks", w + " attribute 'ranks'");
+  if (ranks < 1)
+    throw InputError(w + " attribute 'ranks': expected the MPI rank count the map is made for (>= 1), got " +
+                     std::to_string(ranks));
+  d.ranks = int(ranks);
+  if (h5::has_attr(g.id(), "method")) d.method = h5::read_attr_string(g.id(), "method", w + " attribute 'method'");
+  const std::string ds = w + "/cell_rank";
+  const auto s = h5::dataset_shape(f, "/decomposition/cell_rank", ds);
+  if (s.size() != 3 || s[0] < 1 || s[1] < 1 || s[2] < 1)
+    throw InputError(ds + ": expected a 3-D block grid nz x ny x nx (each >= 1), got " + std::to_string(s.size()) +
+                     " dimension(s)");
+  if (dimension == 2 && s[1] != 1)
+    throw InputError(ds +
+                     ": expected shape nz x 1 x nx in a 2D case (the x-z plane), got ny = " + std::to_string(s[1]));
+  if (s[0] * s[1] * s[2] > (hsize_t(1) << 32)) throw InputError(ds + ": more than 2^32 blocks");
+  d.blocks[0] = int(s[2]);
+  d.blocks[1] = int(s[1]);
+  d.blocks[2] = int(s[0]);
+  const auto v = h5::read_ints(f, "/decomposition/cell_rank", ds);
+  std::vector<size_t> blocks_of(size_t(ranks), 0);
+  d.cell_rank.resize(v.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (v[i] < 0 || v[i] >= ranks) {
+      const size_t x = i % s[2], y = (i / s[2]) % s[1], z = i / (s[2] * s[1]);
+      throw InputError(ds + ": block [" + std::to_string(z) + ", " + std::to_string(y) + ", " + std::to_string(x) +
+                       "] (z, y, x) has rank " + std::to_string(v[i]) + ", expected 0 to " + std::to_string(ranks - 1) +
+                       " (attribute ranks = " + std::to_string(ranks) + ")");
+    }
+    d.cell_rank[i] = int32_t(v[i]);
+    ++blocks_of[size_t(v[i])];
+  }
+  for (long long r = 0; r < ranks; ++r)
+    if (!blocks_of[size_t(r)])
+      throw InputError(ds + ": rank " + std::to_string(r) + " owns no block; every rank of the " +
+                       std::to_string(ranks) + " (attribute ranks) must own at least one");
+}
+
 }  // namespace
 
 Case read_case(const std::string& path) {
@@ -300,6 +344,7 @@ Case read_case(const std::string& path) {
   if (h5::exists(root, "/planes")) read_planes(path, root, c.planes);
   if (h5::exists(root, "/inlets")) read_inlets(path, root, c.inlets);
   if (h5::exists(root, "/outlets")) read_outlets(path, root, c.outlets);
+  if (h5::exists(root, "/decomposition")) read_decomposition(path, root, c.config.dimension, c.decomposition);
   f.reset();
   validate_case(c, path);
   c.sha256 = sha256_file(path);

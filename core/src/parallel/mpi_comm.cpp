@@ -6,6 +6,7 @@
 #include <mpi-ext.h>
 #endif
 
+#include <algorithm>
 #include <cstdint>
 #include <stdexcept>
 
@@ -63,27 +64,44 @@ class MpiComm final : public Comm {
     check(MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD), "broadcast");
     return v;
   }
-  std::vector<char> exchange(const void* data, size_t bytes, int to, int from) override {
-    const int dst = to < 0 ? MPI_PROC_NULL : to, src = from < 0 ? MPI_PROC_NULL : from;
-    uint64_t out = bytes, in = 0;
-    check(MPI_Sendrecv(&out, 1, MPI_UINT64_T, dst, 1, &in, 1, MPI_UINT64_T, src, 1, MPI_COMM_WORLD,
-                       MPI_STATUS_IGNORE),
-          "size exchange");
-    std::vector<char> r(src == MPI_PROC_NULL ? 0 : in);
-    // MPI counts are int: large halos go in chunks of 1 GiB
-    const size_t chunk = size_t(1) << 30;
-    size_t sent = 0, got = 0;
-    while (sent < (dst == MPI_PROC_NULL ? 0 : bytes) || got < r.size()) {
-      const int ns = int(std::min(chunk, (dst == MPI_PROC_NULL ? 0 : bytes) - sent));
-      const int nr = int(std::min(chunk, r.size() - got));
-      check(MPI_Sendrecv(static_cast<const char*>(data) + sent, ns, MPI_BYTE, ns ? dst : MPI_PROC_NULL, 2,
-                         r.data() + got, nr, MPI_BYTE, nr ? src : MPI_PROC_NULL, 2, MPI_COMM_WORLD,
-                         MPI_STATUS_IGNORE),
-            "halo exchange");
-      sent += size_t(ns);
-      got += size_t(nr);
+  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks,
+                                          const std::vector<std::vector<char>>& out) override {
+    const size_t k = ranks.size();
+    std::vector<uint64_t> size_out(k), size_in(k, 0);
+    std::vector<MPI_Request> req;
+    auto wait = [&](const char* what) {
+      if (!req.empty()) check(MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE), what);
+      req.clear();
+    };
+    for (size_t q = 0; q < k; ++q) {
+      size_out[q] = out[q].size();
+      req.emplace_back();
+      check(MPI_Irecv(&size_in[q], 1, MPI_UINT64_T, ranks[q], 4, MPI_COMM_WORLD, &req.back()), "size exchange");
+      req.emplace_back();
+      check(MPI_Isend(&size_out[q], 1, MPI_UINT64_T, ranks[q], 4, MPI_COMM_WORLD, &req.back()), "size exchange");
     }
-    return r;
+    wait("size exchange");
+    std::vector<std::vector<char>> in(k);
+    // MPI counts are int: large halos go in chunks of 1 GiB (messages of one pair and tag
+    // arrive in the order they were posted)
+    const size_t chunk = size_t(1) << 30;
+    for (size_t q = 0; q < k; ++q) {
+      in[q].resize(size_in[q]);
+      for (size_t off = 0; off < in[q].size(); off += chunk) {
+        req.emplace_back();
+        check(MPI_Irecv(in[q].data() + off, int(std::min(chunk, in[q].size() - off)), MPI_BYTE, ranks[q], 5,
+                        MPI_COMM_WORLD, &req.back()),
+              "halo exchange");
+      }
+      for (size_t off = 0; off < out[q].size(); off += chunk) {
+        req.emplace_back();
+        check(MPI_Isend(out[q].data() + off, int(std::min(chunk, out[q].size() - off)), MPI_BYTE, ranks[q], 5,
+                        MPI_COMM_WORLD, &req.back()),
+              "halo exchange");
+      }
+    }
+    wait("halo exchange");
+    return in;
   }
   std::vector<char> gather(const void* data, size_t bytes) override {
     long long n = (long long)bytes;

@@ -19,7 +19,10 @@ class SerialComm final : public Comm {
   unsigned bit_or(unsigned v) override { return v; }
   long long exclusive_sum(long long) override { return 0; }
   int broadcast(int v) override { return v; }
-  std::vector<char> exchange(const void*, size_t, int, int) override { return {}; }
+  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks,
+                                          const std::vector<std::vector<char>>&) override {
+    return std::vector<std::vector<char>>(ranks.size());  // a lone rank has no neighbours
+  }
   std::vector<char> gather(const void* data, size_t bytes) override {
     std::vector<char> v(bytes);
     if (bytes) std::memcpy(v.data(), data, bytes);

@@ -10,12 +10,12 @@
 // next sort moves it behind the live ones (the compaction); copies made by an inlet are
 // appended behind n_. The counts come back to the host in one 8-byte copy per step.
 //
-// Under MPI (parallel/slabs.h) a rank holds the particles of its slab and, as halo rows,
-// copies of its neighbours' border particles. A step: stale halo rows and particles that
-// left the slab are marked deleted, migrants and fresh halo rows appended, one sort by
-// cell (compacting); after the predictor the halo rows get their owners' predicted
-// state; dt, error flags, probes and counts are reduced over the ranks. Halo data travel
-// through host buffers.
+// Under MPI (parallel/decomposition.h) a rank holds the particles of the cells it owns
+// and, as halo rows, copies of other ranks' particles in the cells around them. A step:
+// stale halo rows and particles whose cell belongs to another rank are marked deleted,
+// migrants and fresh halo rows appended, one sort by cell (compacting); after the
+// predictor the halo rows get their owners' predicted state; dt, error flags, probes and
+// counts are reduced over the ranks. Halo data travel through host buffers.
 #pragma once
 
 #include <algorithm>
@@ -24,6 +24,7 @@
 #include <sstream>
 
 #include "hydrosph/solver.h"
+#include "parallel/decomposition.h"
 #include "physics/flow_rate_section.h"
 #include "physics/forces.h"
 #include "physics/integrators.h"
@@ -35,7 +36,6 @@
 #include "solver/grid_setup.h"
 #include "solver/model_dispatch.h"
 #include "solver/open_boundary_setup.h"
-#include "parallel/slabs.h"
 
 namespace hydrosph {
 
@@ -91,16 +91,16 @@ class SolverImpl final : public Solver {
     comm_ = o.comm ? o.comm : own_comm_.get();
     multi_ = comm_->size() > 1;
     if (multi_) {
-      // the halo holds every neighbour of an owned particle; twice that where a halo
-      // row's own neighbour sum (SPS stress, no-slip wall velocity) is read
-      slabs_ = make_slabs(c, grid_, comm_->size(), grid_.reach * (sps_ || no_slip_ ? 2 : 1));
+      decomp_ = decompose(c);
+      neighbours_ = decomp_.neighbours(comm_->rank());
       cap_ = rank_capacity(c);
     }
     if (open_) sections_ = make_sections(c);
     size_t need = estimate_device_bytes(c);
-    if (multi_) {  // a rank allocates for its own capacity, and the whole cell table
+    if (multi_) {  // a rank allocates for its own capacity, the whole cell table and the map
       const size_t table = (size_t(grid_.ncells) + 1) * sizeof(uint32_t);
-      need = table + size_t(double(need - std::min(need, table)) * double(cap_) / double(derived_capacity(c)));
+      need = table + size_t(double(need - std::min(need, table)) * double(cap_) / double(derived_capacity(c))) +
+             size_t(grid_.ncells) * (sizeof(uint8_t) + sizeof(uint64_t));
     }
     size_t avail = B::free_memory();
     // HYDROSPH_MEMORY_LIMIT_MB caps what the solver may take (a GPU shared with others, and
@@ -139,16 +139,47 @@ class SolverImpl final : public Solver {
     restore(s, SolverClock{});
   }
 
-  // A rank's capacity: its share of the run's capacity with room for imbalance (the
-  // slabs were balanced at t = 0; water that flows between them moves the balance), plus
-  // the halo layers on both sides. A rank that outgrows it stops the run with a message.
+  // The cell owners of this run: the case's map, or slabs cut here. Every rank computes
+  // the same from the same case, so the neighbour relation is symmetric.
+  Decomposition decompose(const Case& c) const {
+    const int ranks = comm_->size();
+    if (ranks > kMaxRanks)
+      throw InputError("mpi: " + std::to_string(ranks) + " ranks; at most " + std::to_string(kMaxRanks) +
+                       " are supported (the per-cell mask of the ranks that need a cell has 64 bits)");
+    const CaseDecomposition& d = c.decomposition;
+    if (d.present() && d.ranks != ranks)
+      throw InputError(c.path + ": /decomposition attribute 'ranks' = " + std::to_string(d.ranks) +
+                       ": the map is made for " + std::to_string(d.ranks) + " ranks but the run has " +
+                       std::to_string(ranks) + " (mpirun -np " + std::to_string(ranks) + "); run it with mpirun -np " +
+                       std::to_string(d.ranks) + " or write a map for " + std::to_string(ranks));
+    // the halo holds every neighbour of an owned particle; twice that where a halo row's
+    // own neighbour sum (SPS stress, no-slip wall velocity) is read
+    const int halo = grid_.reach * (sps_ || no_slip_ ? 2 : 1);
+    return make_decomposition(
+        d.present() ? map_owners(d, grid_, c.path + ": /decomposition/cell_rank") : slab_owners(c, grid_, ranks, halo),
+        grid_, ranks, halo);
+  }
+
+  // A rank's capacity: its share of the run's capacity (or twice what it owns at t = 0,
+  // if more) with room for imbalance (water that flows between ranks moves the balance),
+  // plus its halo cells filled as densely as the densest cell of the case. A rank that
+  // outgrows it stops the run with a message.
   uint32_t rank_capacity(const Case& c) const {
     const size_t global = derived_capacity(c);
-    const std::vector<size_t> layer = case_layer_counts(c, grid_, slabs_.axis);
-    const size_t densest = *std::max_element(layer.begin(), layer.end());
-    const size_t share = 2 * (global + size_t(comm_->size()) - 1) / size_t(comm_->size());
-    return uint32_t(std::min(global + 2 * size_t(slabs_.halo) * densest * 2,
-                             share + 2 * size_t(slabs_.halo) * densest * 2));
+    const std::vector<size_t> count = case_cell_counts(c, grid_);
+    const int me = comm_->rank();
+    size_t own = 0, halo_cells = 0, densest = 0;
+    for (uint32_t cell = 0; cell < grid_.ncells; ++cell) {
+      densest = std::max(densest, count[cell]);
+      if (decomp_.owner[cell] == me)
+        own += count[cell];
+      else if ((decomp_.needed_by[cell] >> me) & 1u)
+        ++halo_cells;
+    }
+    const size_t ranks = size_t(comm_->size());
+    const size_t share = std::max(2 * ((global + ranks - 1) / ranks), 2 * own);
+    const size_t halo = 2 * halo_cells * densest;
+    return uint32_t(std::min<size_t>(std::min(global + halo, share + halo), 0x7fffffffu));
   }
 
   void restore(const HostState& all, const SolverClock& clock) override {
@@ -314,6 +345,15 @@ class SolverImpl final : public Solver {
     if (multi_) {
       halo_.allocate(n, tally_);
       halo_spare_.allocate(n, tally_);
+      // the map, uploaded once: who owns each cell and which other ranks need it
+      cell_owner_.allocate(grid_.ncells, tally_);
+      cell_owner_.upload(decomp_.owner.data(), grid_.ncells);
+      needed_by_.allocate(grid_.ncells, tally_);
+      needed_by_.upload(decomp_.needed_by.data(), grid_.ncells);
+      std::vector<uint64_t>().swap(decomp_.needed_by);  // the host keeps the owners only
+      for (size_t q = 0; q < neighbours_.size(); ++q) send_idx_.push_back(std::make_unique<DeviceArray<B, uint32_t>>());
+      n_send_.assign(neighbours_.size(), 0);
+      n_from_.assign(neighbours_.size(), 0);
     }
     if (no_slip_) ghost_.allocate(n, tally_);
     if (sps_) tau_.allocate(n, tally_);
@@ -456,7 +496,7 @@ class SolverImpl final : public Solver {
       });
       std::vector<float> frac(ng);
       gauge_frac_.download(frac.data(), ng);
-      if (multi_) {  // a sample point is the business of the rank whose slab holds it
+      if (multi_) {  // a sample point is the business of the rank that owns its cell
         std::vector<double> f(ng);
         for (size_t q = 0; q < ng; ++q) f[q] = owns_point(gauge_host_points_[q]) ? frac[q] : 0.0;
         comm_->sum(f.data(), int(ng));
@@ -573,10 +613,7 @@ class SolverImpl final : public Solver {
 
   // ---------------------------------------------------------------- ranks (MPI)
 
-  bool owns_point(const double3v& x) const {
-    const int a = slabs_.axis;
-    return slabs_.owner(layer_of(grid_, a, a == 0 ? x.x : a == 1 ? x.y : x.z)) == comm_->rank();
-  }
+  bool owns_point(const double3v& x) const { return decomp_.owner[cell_of(grid_, x.x, x.y, x.z)] == comm_->rank(); }
 
   void count_global() {
     // owned and live: the outlet deletions of this step are compacted only at the next sort
@@ -586,7 +623,7 @@ class SolverImpl final : public Solver {
   }
 
   // The rows of a full state that this rank owns: by the rank recorded in a checkpoint,
-  // or (the case) by the slab that holds the position.
+  // or (the case) by the owner of the cell that holds the position.
   HostState rows_of_this_rank(const HostState& all) const {
     HostState s;
     const int me = comm_->rank();
@@ -609,12 +646,13 @@ class SolverImpl final : public Solver {
     return s;
   }
 
-  // Indices (in the current rows) of the owned particles in cell layers [lo, hi).
-  uint32_t select_layers(int lo, int hi, DeviceArray<B, uint32_t>& out) {
+  // Indices (in the current rows) of the owned rows that go to rank `to`: migrants into
+  // its cells, or (halo_rows) rows of cells within its halo.
+  uint32_t select_for(int to, bool halo_rows, DeviceArray<B, uint32_t>& out) {
     uint32_t total = 0;
     if (n_ == 0) return 0;
-    B::for_each(n_, SelectLayers{poscell_.data(), halo_.data(), keys_alt_.data(), grid_, grid_.ncells,
-                                 slabs_.axis, lo, hi});
+    B::for_each(n_, SelectForRank{poscell_.data(), halo_.data(), cell_owner_.data(), needed_by_.data(),
+                                  keys_alt_.data(), grid_.ncells, to, halo_rows ? 1 : 0});
     B::exclusive_scan(keys_alt_.data(), perm_alt_.data(), n_, flag_scratch_.data(), ws_);
     flag_scratch_.download(&total, 1);
     ensure(out, total);
@@ -627,93 +665,129 @@ class SolverImpl final : public Solver {
     if (a.size() < std::max<size_t>(n, 1)) a.allocate(std::max<size_t>(2 * n, 64), tally_);
   }
 
-  // Sends the records of `idx` (count n) to rank `to`, receives from `from`, appends the
-  // received rows (as halo rows or as owned migrants). Returns the count received.
-  uint32_t send_records(const DeviceArray<B, uint32_t>& idx, uint32_t n, int to, int from, bool halo) {
+  // The records of rows `idx` (count n) packed on the device, copied into a host buffer.
+  void pack_records(const DeviceArray<B, uint32_t>& idx, uint32_t n, std::vector<char>& out) {
+    out.resize(size_t(n) * sizeof(ParticleRecord));
+    if (!n) return;
     ensure(rec_dev_, n);
-    if (n)
-      B::for_each(n, PackRecords{idx.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), group_.data(),
-                                 id_.data(), kind_.data(), rec_dev_.data()});
-    std::vector<ParticleRecord> out(n);
-    if (n) rec_dev_.download(out.data(), n);
-    const std::vector<char> in = comm_->exchange(out.data(), n * sizeof(ParticleRecord), to, from);
-    const uint32_t m = uint32_t(in.size() / sizeof(ParticleRecord));
-    if (size_t(n_) + m > cap_)
-      throw CapacityError("rank " + std::to_string(comm_->rank()) + " would hold " + std::to_string(size_t(n_) + m) +
-                          " particles with its halo, more than its capacity " + std::to_string(cap_) +
-                          " (the slabs are balanced at t = 0; raise /config capacity)");
-    if (m) {
-      ensure(rec_dev_, m);
-      B::to_device(rec_dev_.data(), in.data(), in.size());
-      B::for_each(m, UnpackRecords{rec_dev_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), mass_.data(),
-                                   group_.data(), id_.data(), kind_.data(), halo_.data(), flag_.data(), grid_, n_,
-                                   uint8_t(halo ? 1 : 0)});
-      n_ += m;
-    }
-    return m;
+    B::for_each(n, PackRecords{idx.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), group_.data(), id_.data(),
+                               kind_.data(), rec_dev_.data()});
+    B::to_host(out.data(), rec_dev_.data(), out.size());
   }
 
-  // Start of a step: halo rows of the last step and particles that left the slab go
-  // (marked deleted), migrants arrive, fresh halo rows are appended.
+  // Appends what each neighbour sent (in neighbour order) as halo rows or owned migrants;
+  // returns false, appending nothing, when it would not fit the capacity.
+  bool append_records(const std::vector<std::vector<char>>& in, bool halo) {
+    size_t m = 0;
+    for (const auto& v : in) m += v.size() / sizeof(ParticleRecord);
+    if (size_t(n_) + m > cap_) {
+      over_capacity_ = size_t(n_) + m;
+      return false;
+    }
+    for (size_t q = 0; q < in.size(); ++q) {
+      const uint32_t k = uint32_t(in[q].size() / sizeof(ParticleRecord));
+      if (halo) n_from_[q] = k;
+      if (!k) continue;
+      ensure(rec_dev_, k);
+      B::to_device(rec_dev_.data(), in[q].data(), in[q].size());
+      B::for_each(k, UnpackRecords{rec_dev_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), mass_.data(),
+                                   group_.data(), id_.data(), kind_.data(), halo_.data(), flag_.data(), grid_, n_,
+                                   uint8_t(halo ? 1 : 0)});
+      n_ += k;
+    }
+    return true;
+  }
+
+  // Start of a step: halo rows of the last step and particles whose cell belongs to
+  // another rank go (marked deleted), migrants arrive, fresh halo rows are appended. The
+  // failures (a rank over its capacity, a particle beyond every neighbour) are decided
+  // together in one reduction, so that every rank stops the same way.
   void exchange_begin() {
-    const int me = comm_->rank(), left = me > 0 ? me - 1 : -1, right = me + 1 < comm_->size() ? me + 1 : -1;
-    const int lo = slabs_.lo(me), hi = slabs_.hi(me), nl = grid_.n[slabs_.axis], h = slabs_.halo;
+    const size_t k = neighbours_.size();
     ensure(flag_scratch_, 1);
+    over_capacity_ = 0;
     if (n_halo_) {
       B::for_each(n_, MarkDead{nullptr, halo_.data(), poscell_.data(), grid_.ncells});
       deleted_pending_ += n_halo_;
       n_halo_ = 0;
     }
-    // migration: what left towards lower ranks goes left, the rest right
-    for (int side = 0; side < 2; ++side) {
-      const uint32_t k = side == 0 ? select_layers(0, lo, send_idx_[0]) : select_layers(hi, nl, send_idx_[0]);
-      if (k) {
-        B::for_each(k, MarkDead{send_idx_[0].data(), nullptr, poscell_.data(), grid_.ncells});
-        deleted_pending_ += k;
-      }
-      // records are packed before the rows are reused: MarkDead only touched keys
-      send_records(send_idx_[0], k, side == 0 ? left : right, side == 0 ? right : left, false);
+    // a particle moves less than a cell in a step, so its new cell is this rank's or a
+    // neighbour's; anything else means the state blew up
+    uint64_t reachable = uint64_t(1) << comm_->rank();
+    for (int q : neighbours_) reachable |= uint64_t(1) << q;
+    const bool stray =
+        n_ && B::sum(n_, StrayRow{poscell_.data(), halo_.data(), cell_owner_.data(), grid_.ncells, reachable}) > 0;
+    // migration: each owned particle whose cell belongs to a neighbour goes there
+    std::vector<std::vector<char>> out(k);
+    for (size_t q = 0; q < k; ++q) {
+      const uint32_t m = select_for(neighbours_[q], false, sel_idx_);
+      pack_records(sel_idx_, m, out[q]);
+      // after packing: MarkDead touches the sort keys only
+      if (m) B::for_each(m, MarkDead{sel_idx_.data(), nullptr, poscell_.data(), grid_.ncells});
+      deleted_pending_ += m;
     }
-    // halo: my border layers to each neighbour; theirs to me
-    n_send_[0] = select_layers(lo, std::min(hi, lo + h), send_idx_[0]);
-    n_send_[1] = select_layers(std::max(lo, hi - h), hi, send_idx_[1]);
+    bool fits = append_records(comm_->exchange(neighbours_, out), false);
+    // halo: the rows of my cells that each neighbour needs; theirs to me
+    for (size_t q = 0; q < k; ++q) {
+      n_send_[q] = select_for(neighbours_[q], true, *send_idx_[q]);
+      pack_records(*send_idx_[q], n_send_[q], out[q]);
+    }
     halo_first_ = n_;
-    n_from_[0] = send_records(send_idx_[0], left < 0 ? 0 : n_send_[0], left, right, true);   // from the right
-    n_from_[1] = send_records(send_idx_[1], right < 0 ? 0 : n_send_[1], right, left, true);  // from the left
-    if (left < 0) n_send_[0] = 0;
-    if (right < 0) n_send_[1] = 0;
-    n_halo_ = n_from_[0] + n_from_[1];
+    const std::vector<std::vector<char>> in = comm_->exchange(neighbours_, out);
+    fits = fits && append_records(in, true);
+    n_halo_ = 0;
+    for (size_t q = 0; q < k; ++q) n_halo_ += fits ? n_from_[q] : 0;
+    const unsigned bad = comm_->bit_or((fits ? 0u : 1u) | (stray ? 2u : 0u));
+    if (bad & 2u)
+      throw CapacityError("mpi: a particle moved more than the " + std::to_string(decomp_.halo) +
+                          " halo cell(s) in one step, beyond every neighbouring rank (the state blew up)");
+    if (bad & 1u) {  // the highest rank that overflowed tells its numbers
+      double who = over_capacity_ ? double(comm_->rank()) : -1.0;
+      comm_->max(&who, 1);
+      const bool me = int(who) == comm_->rank();
+      double v[2] = {me ? double(over_capacity_) : 0.0, me ? double(cap_) : 0.0};
+      comm_->sum(v, 2);
+      std::ostringstream m;
+      m << "rank " << int(who) << " would hold " << (long long)v[0]
+        << " particles with its halo, more than its capacity " << (long long)v[1]
+        << " (set from the decomposition at t = 0; raise /config capacity)";
+      throw CapacityError(m.str());
+    }
   }
 
   // After the sort: where the sent particles and the halo rows now are.
   void exchange_map() {
     B::for_each(sorted_rows_, InversePermutation{perm_.data(), keys_alt_.data()});
-    for (int side = 0; side < 2; ++side)
-      if (n_send_[side]) B::for_each(n_send_[side], MapThrough{send_idx_[side].data(), keys_alt_.data(), 0, 0});
+    for (size_t q = 0; q < neighbours_.size(); ++q)
+      if (n_send_[q]) B::for_each(n_send_[q], MapThrough{send_idx_[q]->data(), keys_alt_.data(), 0, 0});
     ensure(halo_slot_, n_halo_);
     if (n_halo_) B::for_each(n_halo_, MapThrough{halo_slot_.data(), keys_alt_.data(), halo_first_, 1});
   }
 
-  // After the predictor: the halo rows get their owners' predicted state.
+  // After the predictor: the halo rows get their owners' predicted state (in the order
+  // they were appended: neighbour by neighbour).
   void exchange_predicted() {
-    const int me = comm_->rank(), left = me > 0 ? me - 1 : -1, right = me + 1 < comm_->size() ? me + 1 : -1;
-    uint32_t offset = 0;
-    for (int side = 0; side < 2; ++side) {
-      const uint32_t n = n_send_[side];
+    const size_t k = neighbours_.size();
+    std::vector<std::vector<char>> out(k);
+    for (size_t q = 0; q < k; ++q) {
+      const uint32_t n = n_send_[q];
+      out[q].resize(size_t(n) * sizeof(PredictedRecord));
+      if (!n) continue;
       ensure(pred_dev_, n);
-      if (n)
-        B::for_each(n, PackPredicted{send_idx_[side].data(), poscell_.data(), velrho_b(), pred_dev_.data()});
-      std::vector<PredictedRecord> out(n);
-      if (n) pred_dev_.download(out.data(), n);
-      const std::vector<char> in = comm_->exchange(out.data(), n * sizeof(PredictedRecord), side == 0 ? left : right,
-                                                   side == 0 ? right : left);
-      const uint32_t m = uint32_t(in.size() / sizeof(PredictedRecord));
-      if (m != n_from_[side])
+      B::for_each(n, PackPredicted{send_idx_[q]->data(), poscell_.data(), velrho_b(), pred_dev_.data()});
+      B::to_host(out[q].data(), pred_dev_.data(), out[q].size());
+    }
+    const std::vector<std::vector<char>> in = comm_->exchange(neighbours_, out);
+    uint32_t offset = 0;
+    for (size_t q = 0; q < k; ++q) {
+      const uint32_t m = uint32_t(in[q].size() / sizeof(PredictedRecord));
+      if (m != n_from_[q])
         throw std::runtime_error("mpi: halo exchange out of step (" + std::to_string(m) + " predicted records for " +
-                                 std::to_string(n_from_[side]) + " halo rows)");
+                                 std::to_string(n_from_[q]) + " halo rows from rank " + std::to_string(neighbours_[q]) +
+                                 ")");
       if (m) {
         ensure(pred_dev_, m);
-        B::to_device(pred_dev_.data(), in.data(), in.size());
+        B::to_device(pred_dev_.data(), in[q].data(), in[q].size());
         B::for_each(m, UnpackPredicted{pred_dev_.data(), halo_slot_.data() + offset, velrho_b(), poscell_.data()});
       }
       offset += m;
@@ -786,12 +860,16 @@ class SolverImpl final : public Solver {
   std::unique_ptr<Comm> own_comm_;
   Comm* comm_ = nullptr;
   bool multi_ = false;
-  Slabs slabs_;
+  Decomposition decomp_;
+  std::vector<int> neighbours_;  // ranks sharing halo cells with this one, ascending
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
-  uint32_t n_send_[2] = {0, 0}, n_from_[2] = {0, 0};  // [0]: to/from the left's side pairing
-  DeviceArray<B, uint8_t> halo_, halo_spare_;
-  DeviceArray<B, float4v> normal_by_id_;  // no_tangential only
-  DeviceArray<B, uint32_t> send_idx_[2], halo_slot_, flag_scratch_;
+  std::vector<uint32_t> n_send_, n_from_;  // halo rows sent to / received from each neighbour
+  size_t over_capacity_ = 0;               // rows a failed append would have needed
+  DeviceArray<B, uint8_t> halo_, halo_spare_, cell_owner_;
+  DeviceArray<B, uint64_t> needed_by_;
+  DeviceArray<B, float4v> normal_by_id_;                             // no_tangential only
+  std::vector<std::unique_ptr<DeviceArray<B, uint32_t>>> send_idx_;  // halo rows sent, per neighbour
+  DeviceArray<B, uint32_t> sel_idx_, halo_slot_, flag_scratch_;
   DeviceArray<B, ParticleRecord> rec_dev_;
   DeviceArray<B, PredictedRecord> pred_dev_;
   std::vector<double3v> gauge_host_points_, point_host_points_;
