@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from . import case_file
+from . import case_file, decomposition
 from .errors import PreprocessError, fmt
 from .geometry import Geometry, Mesh, PointCloud, Sphere
 from .lattice import Lattice
@@ -75,6 +75,9 @@ class _Batch:
     nrm: np.ndarray | None = None
     vel: np.ndarray | None = None
     kind: int = 1
+
+
+AXIS_NAMES = ("x", "y", "z")
 
 
 def _vec3(v, what, owner="Scene"):
@@ -513,6 +516,65 @@ class Scene:
             )
         self._config["capacity"] = int(capacity)
         self._summary = None
+
+    _decomposition = None
+
+    def decomposition(self, ranks: int | None = None, *, axis=None, cell_rank=None) -> None:
+        """/decomposition (formats.md): the cell-to-rank map of a run on ``ranks`` MPI
+        ranks, resolved by write_case once h is known. Either slabs of the solver's cell
+        layers (2h) along ``axis`` ('x', 'y', 'z'; default the longest non-periodic axis),
+        cut at the cell borders nearest to equal particle counts of the built case, or a
+        user map ``cell_rank`` (nz, ny, nx; in 2D also (nz, nx)) of a block grid laid
+        uniformly over the solver's cells (``ranks`` defaults to its largest value + 1)."""
+        where = "Scene.decomposition"
+        if cell_rank is None:
+            if ranks is None:
+                raise PreprocessError("give ranks (slabs) or cell_rank (a user map)", where)
+            if axis is not None and axis not in AXIS_NAMES:
+                raise PreprocessError(f"axis must be 'x', 'y' or 'z', got {axis!r}", where)
+            self._decomposition = ("slabs", ranks, axis)
+            return
+        if axis is not None:
+            raise PreprocessError("axis is for slabs; a user map gives cell_rank only", where)
+        m = np.asarray(cell_rank)
+        if self.dimension == 2 and m.ndim == 2:
+            m = m[:, None, :]
+        if m.dtype.kind not in "iu":
+            raise PreprocessError(f"cell_rank must hold integers, got dtype {m.dtype}", where)
+        if ranks is None:
+            ranks = int(m.max()) + 1 if m.size else 1
+        d = case_file.Decomposition(ranks, m.astype(np.int32), "user")
+        case_file._check_decomposition(d, self.dimension)  # early, naming the dataset
+        if ranks > decomposition.MAX_RANKS:
+            raise PreprocessError(
+                f"the solver runs on at most {decomposition.MAX_RANKS} ranks, got {ranks}", where
+            )
+        self._decomposition = ("user", d)
+
+    def _resolve_decomposition(self, p: Particles, cfg: dict):
+        """The Decomposition to write, or None."""
+        if self._decomposition is None:
+            return None
+        if self._decomposition[0] == "user":
+            return self._decomposition[1]
+        _, ranks, axis = self._decomposition
+        h = cfg.get("h")
+        if isinstance(h, bool) or not isinstance(h, int | float) or not h > 0:
+            raise PreprocessError(
+                f"the slabs are cut on cells of 2h: expected h > 0 (or hfac), got {h!r}",
+                "/config attribute 'h'",
+            )
+        m, method = decomposition.balanced_slabs(
+            p.position,
+            ranks,
+            cfg.get("domain_min", self.domain[0]),
+            cfg.get("domain_max", self.domain[1]),
+            float(h),
+            self.dimension,
+            cfg.get("periodic", (0, 0, 0)),
+            axis=axis,
+        )
+        return case_file.Decomposition(int(ranks), m, method)
 
     def _role_name(self, name, names, what):
         if not isinstance(name, str) or not name:
@@ -1304,6 +1366,7 @@ class Scene:
                 "point": np.array([q.point for q in self.lj_planes]),
                 "normal": np.array([q.normal for q in self.lj_planes]),
             }
+        decomp = self._resolve_decomposition(p, cfg)
         self._t_end_case = cfg.get("t_end")
         self._inlets_case = inlets
         self._summary = None
@@ -1317,6 +1380,7 @@ class Scene:
             planes=planes,
             inlets=inlets,
             outlets=self.outlets,
+            decomposition=decomp,
         )
         return self.summary()
 

@@ -45,3 +45,20 @@ def test_both_checks_reject_an_unknown_config_attribute(tmp_path, physics):
     r = check(out)
     assert r.returncode == 2
     assert "viscosty" in r.stdout + r.stderr
+
+
+def test_both_checks_read_the_same_decomposition(tmp_path, physics):
+    """A map written by Scene.decomposition passes the solver's check; a rank out of
+    range is refused by both, naming /decomposition/cell_rank."""
+    out = tmp_path / "case.h5"
+    s = small_scene(2)
+    s.decomposition(2)
+    s.write_case(out, physics)
+    r = check(out)
+    assert r.returncode == 0, r.stdout + r.stderr
+    with h5py.File(out, "a") as f:
+        f["decomposition/cell_rank"][0, 0, 0] = 5
+    r = check(out)
+    assert r.returncode == 2 and "/decomposition/cell_rank" in r.stderr, r.stderr
+    with pytest.raises(PreprocessError, match="/decomposition/cell_rank"):
+        read_case_file(out)
