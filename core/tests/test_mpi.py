@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from casegen import solver_path
-from cases import dam_break_2d, inlet_channel_2d
+from cases import dam_break_2d, inlet_channel_2d, poiseuille_2d
 
 MPIRUN = shutil.which("mpirun")
 # cpu in make test; on the GPU machine HYDROSPH_MPI_BACKEND=cuda runs the ranks on the one
@@ -136,12 +136,15 @@ def frames_until(path, t_max):
 
 
 def solver_cells(case):
-    """The solver's cell grid of a case (core/src/solver/grid_setup.h, no periodic axis):
-    ceil(L / 2h) cells of 2h (as float32) from domain_min per active axis."""
+    """The solver's cell counts of a case (core/src/solver/grid_setup.h): ceil(L / 2h)
+    cells of 2h (as float32, returned) from domain_min along a non-periodic axis,
+    floor(L / 2h) along a periodic one."""
     with h5py.File(case) as f:
         c = f["config"].attrs
         lo, hi, h, dim = c["domain_min"], c["domain_max"], float(c["h"]), int(c["dimension"])
-    n = [1 if (dim == 2 and a == 1) else int(np.ceil((hi[a] - lo[a]) / (2 * h))) for a in range(3)]
+        per = c["periodic"] if "periodic" in c else np.zeros(3, int)
+    cells = [np.floor if per[a] else np.ceil for a in range(3)]
+    n = [1 if (dim == 2 and a == 1) else int(cells[a]((hi[a] - lo[a]) / (2 * h))) for a in range(3)]
     return np.array(lo, float), np.array(n), float(np.float32(2 * h))
 
 
@@ -235,6 +238,29 @@ def test_arbitrary_cell_to_rank_map(dam_break_runs, tmp_path, ranks, make_map):
     assert set(np.unique(rank)) == set(range(ranks))
 
 
+def test_map_across_a_periodic_axis(mpi_solver, tmp_path):
+    """Plane Poiseuille flow, periodic along x, striped over 3 ranks along x at the
+    solver's cell resolution (6 cells, 2 per rank; the no-slip wall velocity doubles the
+    halo to 2 cells): ranks 0 and 2 meet only through the periodic wrap. 400 steps equal
+    the 1-rank run to round-off (measured 1.5e-11 m, 9.3e-10 m/s; tolerances 1e-6 dp and
+    1e-6 of the 9.5 mm/s peak)."""
+    case = tmp_path / "case.h5"
+    cfg, _ = poiseuille_2d(case, t_end=0.5)
+    _, n, _ = solver_cells(case)
+    assert n[0] == 6
+    shutil.copy(case, tmp_path / "one.h5")
+    add_map(case, np.array([[[0, 0, 1, 1, 2, 2]]]), 3)
+    for c, out, ranks in ((tmp_path / "one.h5", "r1", 1), (case, "r3", 3)):
+        r = run(c, tmp_path / out / "results.h5", ranks, "--max-steps", "400")
+        assert r.returncode == 0, r.stderr
+    a, b = final(tmp_path / "r1" / "results.h5"), final(tmp_path / "r3" / "results.h5")
+    np.testing.assert_array_equal(a["id"], b["id"])
+    assert np.abs(a["position"] - b["position"]).max() < 1e-6 * cfg["dp"]
+    assert np.abs(a["velocity"] - b["velocity"]).max() < 1e-6 * 0.0095
+    with h5py.File(tmp_path / "r3" / "checkpoint.h5") as f:
+        assert set(np.unique(f["rank"][()])) == {0, 1, 2}
+
+
 def test_map_log_lines_and_one_rank(mpi_solver, tmp_path):
     """Under mpirun the map is announced; a run on one rank says it does not use it."""
     case = tmp_path / "case.h5"
@@ -273,6 +299,22 @@ def test_map_for_another_rank_count_is_refused(mpi_solver, tmp_path):
     ours = [ln for ln in r.stderr.splitlines() if ln.startswith("hydrosph-solve")]
     assert len(ours) == 1, r.stderr
     assert "/decomposition attribute 'ranks' = 4" in ours[0] and "mpirun -np 2" in ours[0], ours
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_map_finer_than_the_cells_leaving_a_rank_without_cells_is_refused(mpi_solver, tmp_path):
+    """Blocks four times finer than the cells along x: rank 1 paints only block 1, which
+    holds no cell centre (cell 0's centre lies in block 2), so it would own nothing."""
+    case = tmp_path / "case.h5"
+    dam_break_2d(case, dp=0.146 / 8, t_end=0.01)
+    _, n, _ = solver_cells(case)
+    m = np.zeros((1, 1, 4 * n[0]), np.int32)
+    m[0, 0, 1] = 1
+    add_map(case, m, 2)
+    r = run(case, tmp_path / "out" / "results.h5", 2)
+    assert r.returncode == 2, r.stderr
+    ours = [ln for ln in r.stderr.splitlines() if ln.startswith("hydrosph-solve")]
+    assert len(ours) == 1 and "/decomposition/cell_rank: rank 1 owns no cell" in ours[0], r.stderr
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
 
 
