@@ -44,7 +44,7 @@ if [ "${3:-}" = "profile" ]; then
       --steps "$steps" --work /tmp/hydrosph-bench --json "$out/bench-noldg.json" 2>&1 | tail -1
   echo "== profile of the force kernel (Nsight Compute), 1 M particles"
   mkdir -p /tmp/hydrosph-prof
-  ncu --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
+  ncu --kernel-name-base mangled --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
     --section SpeedOfLight --section MemoryWorkloadAnalysis --section Occupancy \
     --section LaunchStats --section ComputeWorkloadAnalysis --section WarpStateStats \
     build/cuda/hydrosph-solve /tmp/hydrosph-bench/spheric2_1M.h5 -o /tmp/hydrosph-prof/results.h5 \

@@ -14,7 +14,7 @@ using namespace hydrosph;
 
 namespace {
 
-void check(int dim, bool periodic_x, int reach) {
+void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
   CaseConfig c;
   c.dimension = dim;
   c.h = 0.013;
@@ -23,8 +23,9 @@ void check(int dim, bool periodic_x, int reach) {
   c.domain_max[1] = dim == 3 ? 0.11 : 0;
   c.domain_max[2] = 0.13;
   c.periodic[0] = periodic_x;
-  const CellGrid g = make_cell_grid(c, reach);
+  const CellGrid g = make_cell_grid(c, reach, reach_yz ? reach_yz : reach);
   EXPECT_GE(g.cs[0] * reach, 2 * c.h * (1 - 1e-6));
+  EXPECT_GE(g.cs[2] * g.reach_yz, 2 * c.h * (1 - 1e-6));
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
   const int n = 600;
@@ -85,6 +86,11 @@ TEST(CellGrid, Neighbours2D) { for (int r : {1, 2}) check(2, false, r); }
 TEST(CellGrid, Neighbours3D) { for (int r : {1, 2}) check(3, false, r); }
 TEST(CellGrid, NeighboursPeriodic2D) { for (int r : {1, 2}) check(2, true, r); }
 TEST(CellGrid, NeighboursPeriodic3D) { for (int r : {1, 2}) check(3, true, r); }
+// cells of h along x, 2h across (the x rows are one range: finer x cells cut candidates)
+TEST(CellGrid, NeighboursFineAlongX) {
+  for (int dim : {2, 3})
+    for (bool per : {false, true}) check(dim, per, 2, 1);
+}
 
 TEST(CellGrid, PeriodicCellsDivideThePeriod) {
   CaseConfig c;

@@ -1,5 +1,5 @@
-// Uniform cell grid for the neighbour search: cells of at least 2h/reach, so that the
-// (2 reach + 1)^d cells around a particle hold its whole support.
+// Uniform cell grid for the neighbour search: cells of at least 2h/reach (per axis), so that
+// the (2 reach + 1) cells around a particle along each axis hold its whole support.
 //
 // Particles are kept sorted by cell; each stores its position relative to the corner of
 // its cell in float (poscell.xyz) and the cell index (poscell.w, bit-cast). Pair
@@ -19,7 +19,10 @@ struct CellGrid {
   double length[3] = {0, 0, 0};  // domain_max - domain_min
   int periodic[3] = {0, 0, 0};
   int active[3] = {1, 1, 1};     // 0 for the y axis of a 2D case
-  int reach = 1;                 // cells per kernel support: cells of 2h/reach, stencil +-reach
+  // Cells per kernel support: cells of 2h / reach_x along x and 2h / reach_yz across, the
+  // stencil +-reach_x cells along x (one contiguous range per row) and +-reach_yz across;
+  // reach = the larger, the width in cells of a halo that holds every neighbour.
+  int reach = 1, reach_x = 1, reach_yz = 1;
   uint32_t ncells = 1;
 
   HYDROSPH_HD uint32_t index(int cx, int cy, int cz) const {

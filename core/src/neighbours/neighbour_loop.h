@@ -1,9 +1,10 @@
-// Visits every particle j in the (2 reach + 1)^d cells around a point, with the separation
-// r = x_point - x_j formed from cell-relative coordinates (see cell_grid.h).
+// Visits every particle j in the cells around a point ((2 reach_x + 1) along x times
+// (2 reach_yz + 1) across), with the separation r = x_point - x_j formed from cell-relative
+// coordinates (see cell_grid.h).
 //
 // cell_start is the exclusive prefix of cell occupancy (ncells + 1 entries): the
 // particles of cells a..b are the contiguous range [cell_start[a], cell_start[b + 1]).
-// Along a non-periodic x axis the 2 reach + 1 cells of one (y, z) row are visited as one range
+// Along a non-periodic x axis the 2 reach_x + 1 cells of one (y, z) row are visited as one range
 // (as DualSPHysics does), j's own x cell read from its record. Periodic axes wrap the cell
 // index; the geometric offset stays the unwrapped one, so a pair across a periodic face
 // gets its true short separation.
@@ -13,13 +14,14 @@
 
 namespace hydrosph {
 
-template <class Visit>
-HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restrict__ cell_start,
-                                    const float4v* __restrict__ poscell, const float4v& p,
-                                    Visit&& visit) {
+// RX, R = the grid's reach along x and across as constants (below), so that the compiler
+// unrolls the row loops.
+template <int RX, int R, class Visit>
+HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __restrict__ cell_start,
+                                           const float4v* __restrict__ poscell, const float4v& p,
+                                           Visit& visit) {
   int cx, cy, cz;
   g.coords(float_as_uint(p.w), cx, cy, cz);
-  const int R = g.reach;
   const int ylo = g.active[1] ? -R : 0, yhi = g.active[1] ? R : 0;
   for (int dz = -R; dz <= R; ++dz) {
     int z = cz + dz;
@@ -36,17 +38,25 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
       const float oy = float(dy) * g.cs[1], oz = float(dz) * g.cs[2];
       const uint32_t row = g.index(0, y, z);
       if (!g.periodic[0]) {
-        const int x0 = cx - R > 0 ? cx - R : 0;
-        const int x1 = cx + R < g.n[0] ? cx + R : g.n[0] - 1;
+        const int x0 = cx - RX > 0 ? cx - RX : 0;
+        const int x1 = cx + RX < g.n[0] ? cx + RX : g.n[0] - 1;
         const uint32_t e = cell_start[row + uint32_t(x1) + 1];
+        // Per candidate only what depends on j (most candidates fall outside the support,
+        // so this loop's few instructions are a large part of the force kernel): the row
+        // offsets are taken off p once, and j's x cell offset dx (|dx| <= reach) becomes a
+        // float by the exponent trick: the bits 0x4B400000 + dx are the float
+        // 1.5 * 2^23 + dx exactly, so one integer add and one float subtraction replace
+        // the slower int-to-float conversion.
+        const float py = p.y - oy, pz = p.z - oz;
+        const uint32_t bias = row + uint32_t(cx) - 0x4B400000u;
         for (uint32_t j = cell_start[row + uint32_t(x0)]; j < e; ++j) {
           const float4v q = load_ro(poscell + j);
-          const int dx = int(float_as_uint(q.w) - row) - cx;
-          visit(j, p.x - q.x - float(dx) * g.cs[0], p.y - q.y - oy, p.z - q.z - oz);
+          const float dx = uint_as_float(float_as_uint(q.w) - bias) - 12582912.f;
+          visit(j, p.x - q.x - dx * g.cs[0], py - q.y, pz - q.z);
         }
       } else {
-        for (int dx = -R; dx <= R; ++dx) {
-          if (g.n[0] < 2 * R + 1 && dx != 0) continue;
+        for (int dx = -RX; dx <= RX; ++dx) {
+          if (g.n[0] < 2 * RX + 1 && dx != 0) continue;
           const uint32_t c = row + uint32_t((cx + dx + g.n[0]) % g.n[0]);
           const float ox = float(dx) * g.cs[0];
           const uint32_t e = cell_start[c + 1];
@@ -57,6 +67,21 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
         }
       }
     }
+  }
+}
+
+template <class Visit>
+HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restrict__ cell_start,
+                                    const float4v* __restrict__ poscell, const float4v& p,
+                                    Visit&& visit) {
+  // The reaches are 1 or 2 (grid_setup.h); as constants they let the compiler unroll the
+  // row loops (measured: docs/benchmarks.md).
+  if (g.reach == 1) {
+    for_each_neighbour_within<1, 1>(g, cell_start, poscell, p, visit);
+  } else if (g.reach_yz == 1) {
+    for_each_neighbour_within<2, 1>(g, cell_start, poscell, p, visit);
+  } else {
+    for_each_neighbour_within<2, 2>(g, cell_start, poscell, p, visit);
   }
 }
 

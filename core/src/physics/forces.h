@@ -88,11 +88,14 @@ struct ForcesEvaluator {
     for_each_neighbour(grid, a.cell_start, a.poscell, pi,
                        [&](uint32_t j, float rx, float ry, float rz) {
       const float r2 = rx * rx + ry * ry + rz * rz;
-      if (r2 >= p.support2 || r2 < 1e-18f) return;  // outside the support, or i itself
+      // Outside the support. i itself (r = 0) is not excluded: every term of the pair is a
+      // product with r, v_ij or rho_j - rho_i and adds an exact zero (one test less for each
+      // candidate; measured +1 % on an H100, docs/benchmarks.md); so does a coincident pair.
+      if (r2 >= p.support2) return;
       const uint8_t kj = a.kind[j];
       if (!fluid_i && kj != kFluid) return;  // boundary-boundary pairs do not interact
       if (kj == kLjBoundary) {  // fluid i, Lennard-Jones wall j: repulsion only
-        if (r2 < p.lj.r0sq) {
+        if (r2 < p.lj.r0sq && r2 > 0.f) {  // the LJ force is singular at r = 0
           const float s = p.lj.scale(sqrtf(r2));
           ax += s * rx;
           ay += s * ry;
@@ -104,37 +107,41 @@ struct ForcesEvaluator {
       const float mj = a.mass[j];
       const float r = sqrtf(r2);
       const float f = kern.f(r);
+      // reciprocals shared by the terms below (each division costs several instructions)
+      const float inv_r2e = 1.f / (r2 + p.eta2);
+      const float inv_rhoj = 1.f / vj.w;
       const float vx = vi.x - vj.x, vy = vi.y - vj.y, vz = vi.z - vj.z;
       const float vr = vx * rx + vy * ry + vz * rz;
       ar += mj * f * vr;  // m_j v_ij . grad_i W_ij
       if constexpr (Diff == DiffusionType::molteni_colagrossi2009) {
         if (fluid_i && kj == kFluid)
-          ar += density_diffusion_molteni_colagrossi2009(p, rhoi, vj.w, mj, r2, f);
+          ar += density_diffusion_molteni_colagrossi2009(p, rhoi, vj.w, mj * inv_rhoj, r2, f, inv_r2e);
       } else if constexpr (Diff == DiffusionType::fourtakas2019) {
         if (fluid_i && kj == kFluid)
-          ar += density_diffusion_fourtakas2019(p, rhoi, vj.w, mj, r2, f, rx, ry, rz);
+          ar += density_diffusion_fourtakas2019(p, rhoi, vj.w, mj * inv_rhoj, r2, f, inv_r2e, rx, ry,
+                                                rz);
       }
       if (!want_momentum) return;
       const float rhoj = vj.w;
       // Pressure term; each pair's acceleration is gathered in (px, py, pz) so that the
       // frictionless boundary variants can act on it as a whole.
-      const float prs = -mj * (pr_i + p.eos.pressure(rhoj) / (rhoj * rhoj)) * f;
+      const float prs = -mj * (pr_i + p.eos.pressure(rhoj) * (inv_rhoj * inv_rhoj)) * f;
       float px = prs * rx, py = prs * ry, pz = prs * rz;
       const bool mixed = (kj != kFluid) != !fluid_i;  // fluid-boundary pair
       const bool viscous = !(mixed && p.friction == BoundaryFriction::no_viscous);
       if (viscous) {
         if constexpr (Visc == ViscosityType::artificial) {
-          artificial_viscosity_monaghan1992(p, mj, rhoi, rhoj, ci, p.eos.sound_speed(rhoj), vr, r2,
-                                            f, rx, ry, rz, px, py, pz);
+          artificial_viscosity_monaghan1992(p, mj, rhoi, rhoj, ci, p.eos.sound_speed(rhoj), vr,
+                                            inv_r2e, f, rx, ry, rz, px, py, pz);
         } else if (mixed && a.ghost) {
           // fluid-wall pair with the no-slip wall velocity (no_slip_adami2012.h)
           const float4v gw = a.ghost[fluid_i ? j : i];
           const float4v vf = fluid_i ? vi : vj;
           const float s = fluid_i ? 1.f : -1.f;  // v_ij = v_i - v_j
-          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, s * (vf.x - gw.x), s * (vf.y - gw.y),
+          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, inv_r2e, s * (vf.x - gw.x), s * (vf.y - gw.y),
                                         s * (vf.z - gw.z), px, py, pz);
         } else {
-          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, vx, vy, vz, px, py, pz);
+          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, inv_r2e, vx, vy, vz, px, py, pz);
         }
         if constexpr (Visc == ViscosityType::laminar_sps)
           sps_acceleration_dalrymple_rogers2006(tau_i, a.tau[j], mj, f, rx, ry, rz, px, py, pz);
@@ -153,7 +160,7 @@ struct ForcesEvaluator {
       ay += py;
       az += pz;
       // Viscous signal speed of Monaghan & Kos 1999 for the CFL condition.
-      visc_dt = fmax_hd(visc_dt, p.h * fabsf(vr) / (r2 + p.eta2));
+      visc_dt = fmax_hd(visc_dt, p.h * fabsf(vr) * inv_r2e);
     });
 
     if (fluid_i && a.nplanes)

@@ -1,5 +1,6 @@
 // Viscous pair terms of the momentum equation. r = x_i - x_j, v = v_i - v_j,
-// gradw = grad_i W_ij = F r. Each returns the acceleration of i due to j.
+// gradw = grad_i W_ij = F r, inv_r2e = 1 / (r^2 + eta^2) (shared with the other terms of the
+// pair). Each adds the acceleration of i due to j.
 #pragma once
 
 #include "physics/physics_params.h"
@@ -11,10 +12,10 @@ namespace hydrosph {
 // mu_ij = h v.r / (r^2 + eta^2);  a_i += -m_j Pi_ij grad_i W_ij.
 HYDROSPH_HD void artificial_viscosity_monaghan1992(const PhysicsParams& p, float mj, float rhoi,
                                                    float rhoj, float ci, float cj, float vr,
-                                                   float r2, float f, float rx, float ry,
+                                                   float inv_r2e, float f, float rx, float ry,
                                                    float rz, float& ax, float& ay, float& az) {
   if (vr >= 0.f) return;
-  const float mu = p.h * vr / (r2 + p.eta2);
+  const float mu = p.h * vr * inv_r2e;
   const float pi_ij = -p.alpha * 0.5f * (ci + cj) * mu / (0.5f * (rhoi + rhoj));
   const float s = -mj * pi_ij * f;
   ax += s * rx;
@@ -26,9 +27,10 @@ HYDROSPH_HD void artificial_viscosity_monaghan1992(const PhysicsParams& p, float
 //   a_i += m_j 4 nu (r . grad_i W_ij) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij.
 // r . grad_i W = F r^2 < 0, so the term relaxes v_i towards v_j.
 HYDROSPH_HD void laminar_viscosity_lo_shao2002(const PhysicsParams& p, float mj, float rhoi,
-                                               float rhoj, float r2, float f, float vx, float vy,
-                                               float vz, float& ax, float& ay, float& az) {
-  const float s = mj * p.nu4 * f * r2 / ((rhoi + rhoj) * (r2 + p.eta2));
+                                               float rhoj, float r2, float f, float inv_r2e,
+                                               float vx, float vy, float vz, float& ax, float& ay,
+                                               float& az) {
+  const float s = mj * p.nu4 * f * r2 * inv_r2e / (rhoi + rhoj);
   ax += s * vx;
   ay += s * vy;
   az += s * vz;

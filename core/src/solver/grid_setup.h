@@ -1,8 +1,10 @@
 // Cell grid and memory footprint of a case (shared by both backends and the estimate).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <string>
 
 #include "hydrosph/case.h"
 #include "neighbours/cell_grid.h"
@@ -24,20 +26,27 @@ constexpr size_t kDeviceBytesPerParticle = 2 * 24 + 3 * 16 + 8 + 2 + 12 + 16;
 // reach = 2 (cells of h, 5^d stencil: 58 % of the candidates in 3D, but 25 row ranges
 // instead of 9 and a table 8 times larger), which won only 8 % on the 2-core CPU.
 // HYDROSPH_CELLS_PER_SUPPORT=1|2 overrides (benchmarks).
-inline int cells_per_support(const CaseConfig&) {
+struct CellsPerSupport {
+  int x = 1, yz = 1;
+};
+inline CellsPerSupport cells_per_support(const CaseConfig&) {
   if (const char* e = std::getenv("HYDROSPH_CELLS_PER_SUPPORT")) {
-    const int r = std::atoi(e);
-    if (r == 1 || r == 2) return r;
+    const std::string v(e);
+    if (v == "1") return {1, 1};
+    if (v == "2") return {2, 2};
+    if (v == "2x") return {2, 1};
   }
-  return 1;
+  return {1, 1};
 }
 
-inline CellGrid make_cell_grid(const CaseConfig& c, int reach) {
+inline CellGrid make_cell_grid(const CaseConfig& c, int reach_x, int reach_yz) {
   CellGrid g;
-  g.reach = reach;
-  const double support = 2.0 * c.h / g.reach;  // the cell size's lower bound
+  g.reach_x = reach_x;
+  g.reach_yz = reach_yz;
+  g.reach = std::max(reach_x, reach_yz);
   uint64_t total = 1;
   for (int a = 0; a < 3; ++a) {
+    const double support = 2.0 * c.h / (a == 0 ? reach_x : reach_yz);  // the cell size's lower bound
     g.origin[a] = c.domain_min[a];
     g.length[a] = c.domain_max[a] - c.domain_min[a];
     g.periodic[a] = c.periodic[a];
@@ -73,7 +82,11 @@ inline CellGrid make_cell_grid(const CaseConfig& c, int reach) {
   return g;
 }
 
-inline CellGrid make_cell_grid(const CaseConfig& c) { return make_cell_grid(c, cells_per_support(c)); }
+inline CellGrid make_cell_grid(const CaseConfig& c, int reach) { return make_cell_grid(c, reach, reach); }
+inline CellGrid make_cell_grid(const CaseConfig& c) {
+  const CellsPerSupport k = cells_per_support(c);
+  return make_cell_grid(c, k.x, k.yz);
+}
 
 inline size_t estimate_bytes(size_t n, uint32_t ncells, size_t probe_points) {
   return n * kDeviceBytesPerParticle + (size_t(ncells) + 1) * 4 + probe_points * 48 +
