@@ -46,42 +46,73 @@ def _atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
+def _uniform_grid(
+    name: str, time: float | None, g, h5name: str, group: str, indent: str
+) -> list[str]:
+    """A polyvertex grid over the frame datasets of ``g`` (``h5name:group``)."""
+    n = g["position"].shape[0]
+    items = [f'{indent}<Grid Name="{name}" GridType="Uniform">']
+    if time is not None:
+        items.append(f'{indent} <Time Value="{float(time)!r}"/>')
+    items += [
+        f'{indent} <Topology TopologyType="Polyvertex" NumberOfElements="{n}" '
+        'NodesPerElement="1"/>',
+        f'{indent} <Geometry GeometryType="XYZ">',
+        f'{indent}  <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" '
+        f'Format="HDF">{h5name}:{group}/position</DataItem>',
+        f"{indent} </Geometry>",
+    ]
+    for field in FRAME_FIELDS:
+        if field in ("position",) or field not in g:
+            continue
+        d = g[field]
+        ntype, prec = _XDMF_TYPES[d.dtype.str[1:]]
+        vector = d.ndim == 2
+        dims = f"{n} 3" if vector else f"{n}"
+        items += [
+            f'{indent} <Attribute Name="{field}" AttributeType='
+            f'"{"Vector" if vector else "Scalar"}" Center="Node">',
+            f'{indent}  <DataItem Dimensions="{dims}" NumberType="{ntype}" '
+            f'Precision="{prec}" Format="HDF">{h5name}:{group}/{field}</DataItem>',
+            f"{indent} </Attribute>",
+        ]
+    items.append(f"{indent}</Grid>")
+    return items
+
+
 def write_xdmf(results_path: str | os.PathLike, out_path: str | os.PathLike | None = None) -> Path:
-    """Write the XDMF 3 index of the frames of ``results_path`` (default: beside it)."""
+    """Write the XDMF 3 index of the frames of ``results_path`` (default: beside it).
+
+    A results file of several ranks (schema version 2) gets what the solver writes for
+    it: each frame a spatial collection of one grid per rank file with rows that frame.
+    """
     results_path = Path(results_path)
     out = Path(out_path) if out_path is not None else results_path.with_suffix(".xdmf")
     # The DataItems name the HDF5 file relative to the index, as ParaView resolves them.
-    h5name = escape(os.path.relpath(results_path.resolve(), out.resolve().parent))
+    base = out.resolve().parent
+    h5name = escape(os.path.relpath(results_path.resolve(), base))
     grids = []
     with open_results(results_path) as res:
         frames = res._file["frames"] if res.n_frames else {}
-        for name, t in zip(res._frame_names, res.frame_times, strict=True):
-            g = frames[name]
-            n = g["position"].shape[0]
+        rank_names = [escape(os.path.relpath(p.resolve(), base)) for p in res.rank_files]
+        for i, (name, t) in enumerate(zip(res._frame_names, res.frame_times, strict=True)):
+            group = f"/frames/{name}"
+            if not rank_names:
+                grids.append(
+                    "\n".join(
+                        _uniform_grid(f"frame_{name}", t, frames[name], h5name, group, "    ")
+                    )
+                )
+                continue
             items = [
-                f'    <Grid Name="frame_{name}" GridType="Uniform">',
+                f'    <Grid Name="frame_{name}" GridType="Collection" CollectionType="Spatial">',
                 f'     <Time Value="{float(t)!r}"/>',
-                f'     <Topology TopologyType="Polyvertex" NumberOfElements="{n}" '
-                'NodesPerElement="1"/>',
-                '     <Geometry GeometryType="XYZ">',
-                f'      <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" '
-                f'Format="HDF">{h5name}:/frames/{name}/position</DataItem>',
-                "     </Geometry>",
             ]
-            for field in FRAME_FIELDS:
-                if field in ("position",) or field not in g:
-                    continue
-                d = g[field]
-                ntype, prec = _XDMF_TYPES[d.dtype.str[1:]]
-                vector = d.ndim == 2
-                dims = f"{n} 3" if vector else f"{n}"
-                items += [
-                    f'     <Attribute Name="{field}" AttributeType='
-                    f'"{"Vector" if vector else "Scalar"}" Center="Node">',
-                    f'      <DataItem Dimensions="{dims}" NumberType="{ntype}" '
-                    f'Precision="{prec}" Format="HDF">{h5name}:/frames/{name}/{field}</DataItem>',
-                    "     </Attribute>",
-                ]
+            for r, (f, rn) in enumerate(zip(res._rank_files, rank_names, strict=True)):
+                if res.frame_rank_rows(i)[r] > 0:  # no zero-size DataItems (formats.md)
+                    items += _uniform_grid(
+                        f"frame_{name}_rank{r}", None, f[group], rn, group, "     "
+                    )
             items.append("    </Grid>")
             grids.append("\n".join(items))
     text = "\n".join(
@@ -130,6 +161,8 @@ def check_xdmf(
         for i, t in enumerate(times):
             reader.UpdateTimeStep(t)
             grid = pv.wrap(reader.GetOutputDataObject(0))
+            if isinstance(grid, pv.MultiBlock):  # several ranks: one block per rank file
+                grid = grid.combine(merge_points=False) if grid.n_blocks else None
             fr = res.frame(i, ("position",))
             if grid is None or grid.n_points != fr["position"].shape[0]:
                 got = None if grid is None else grid.n_points

@@ -7,6 +7,13 @@ or :meth:`Results.iter_frames`, so memory stays at about one frame.
 
 Every check names the file and what was found, so that a results file from another schema
 version, or a probe the case never defined, fails with one clear message.
+
+A run of several MPI ranks (schema version 2) keeps each rank's rows of a frame in its own
+file beside results.h5 (``results.rank0000.h5``, ...; listed in ``/rank_files``);
+results.h5's ``/frames/NNNNNN`` then hold only ``rank_rows``. The reader opens and checks
+every rank file up front and returns a frame's rows concatenated in rank order, so a
+caller sees the same frames as from a one-rank file (rows are in the solver's order in
+both: use ``id`` to follow a particle).
 """
 
 from __future__ import annotations
@@ -21,7 +28,9 @@ import numpy as np
 import xarray as xr
 
 SCHEMA = "hydrosph-results"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # the newest this reader knows
+SCHEMA_VERSIONS = (1, 2)  # 1: frames in results.h5; 2: frames in per-rank files
+RANK_SCHEMA = "hydrosph-results-rank"
 COMPONENTS = ("x", "y", "z")
 FRAME_FIELDS = ("id", "position", "velocity", "density", "pressure", "kind")
 
@@ -99,8 +108,13 @@ class Results:
             self.frame_times = np.array(
                 [float(self._file["frames"][n].attrs["time"]) for n in self._frame_names]
             )
+            self._rank_files: list[h5py.File] = []
+            self._rank_paths: list[Path] = []
+            self._rank_rows: list[np.ndarray] = []
+            if self.schema_version >= 2:
+                self._open_rank_files()
         except Exception:
-            self._file.close()
+            self.close()
             raise
 
     # ------------------------------------------------------------------ checks
@@ -113,12 +127,60 @@ class Results:
         version = _decode(a.get("schema_version"))
         if schema != SCHEMA:
             raise self._fail(f"root attribute schema is {schema!r}, expected {SCHEMA!r}")
-        if version != SCHEMA_VERSION:
+        if version not in SCHEMA_VERSIONS:
+            known = " and ".join(str(v) for v in SCHEMA_VERSIONS)
             raise self._fail(
-                f"schema_version is {version!r}, this reader understands {SCHEMA_VERSION} "
+                f"schema_version is {version!r}, this reader understands {known} "
                 "(a file from another solver version: re-run it or post-process it with the "
                 "matching hydrosph)"
             )
+        self.schema_version = int(version)
+
+    def _open_rank_files(self) -> None:
+        """Version 2: open every rank file and check it against results.h5's index."""
+        ranks = _decode(self._file.attrs.get("ranks"))
+        names = _strings(self._dataset("rank_files", (None,)))
+        if not isinstance(ranks, int) or ranks != len(names):
+            raise self._fail(f"/rank_files names {len(names)} files, root attribute ranks={ranks}")
+        sha = _decode(self._file.attrs.get("case_sha256"))
+        for name in self._frame_names:
+            rows = self._dataset(f"frames/{name}/rank_rows", (ranks,))[()]
+            self._rank_rows.append(np.asarray(rows, dtype=np.int64))
+        for r, rel in enumerate(names):
+            path = self.path.parent / rel
+            self._rank_paths.append(path)
+            where = f"{path} (rank {r} of the {ranks} of {self.path.name})"
+            if not path.exists():
+                raise ResultsFormatError(
+                    f"{where}: rank file missing; a results file of several ranks needs every "
+                    "rank file beside it (see docs/formats.md, results.h5)"
+                )
+            try:
+                f = h5py.File(path, "r")
+            except OSError as exc:
+                raise ResultsFormatError(f"{where}: not a readable HDF5 file ({exc})") from exc
+            self._rank_files.append(f)
+            got = {k: _decode(f.attrs.get(k)) for k in ("schema", "rank", "ranks", "case_sha256")}
+            want = {"schema": RANK_SCHEMA, "rank": r, "ranks": ranks, "case_sha256": sha}
+            bad = [f"{k}={got[k]!r} (expected {want[k]!r})" for k in want if got[k] != want[k]]
+            if bad:
+                raise ResultsFormatError(f"{where}: does not match results.h5: {', '.join(bad)}")
+            count = _decode(f["frames"].attrs.get("count")) if "frames" in f else None
+            if count != len(self._frame_names):
+                raise ResultsFormatError(
+                    f"{where}: has {count} frames, {self.path.name} has {len(self._frame_names)}"
+                )
+            for name, t, rows in zip(
+                self._frame_names, self.frame_times, self._rank_rows, strict=True
+            ):
+                g = f.get(f"frames/{name}")
+                n = None if g is None or "id" not in g else g["id"].shape[0]
+                if g is None or float(g.attrs.get("time", np.nan)) != t or n != rows[r]:
+                    raise ResultsFormatError(
+                        f"{where}: frame {name} does not match results.h5 (time "
+                        f"{None if g is None else g.attrs.get('time')} against {t}, rows {n} "
+                        f"against rank_rows {int(rows[r])})"
+                    )
 
     def _list_frames(self) -> list[str]:
         if "frames" not in self._file:
@@ -330,12 +392,25 @@ class Results:
         group = self._file["frames"][name]
         wanted = FRAME_FIELDS if fields is None else tuple(fields)
         out: dict[str, np.ndarray] = {}
-        for f in wanted:
-            if f not in group:
-                if fields is None:
-                    continue
-                raise self._fail(f"/frames/{name}/{f} is missing")
-            out[f] = group[f][()]
+        if self._rank_files:
+            # the rank files' pieces in rank order (their counts were checked on open)
+            pieces = [f["frames"][name] for f in self._rank_files]
+            for f in wanted:
+                if any(f not in g for g in pieces):
+                    if fields is None:
+                        continue
+                    r = next(r for r, g in enumerate(pieces) if f not in g)
+                    raise ResultsFormatError(
+                        f"{self._rank_paths[r]}: /frames/{name}/{f} is missing"
+                    )
+                out[f] = np.concatenate([g[f][()] for g in pieces])
+        else:
+            for f in wanted:
+                if f not in group:
+                    if fields is None:
+                        continue
+                    raise self._fail(f"/frames/{name}/{f} is missing")
+                out[f] = group[f][()]
         out["time"] = np.float64(group.attrs["time"])
         out["step"] = np.int64(_decode(group.attrs.get("step", -1)))
         return out
@@ -346,7 +421,20 @@ class Results:
             yield self.frame(i, fields)
 
     # ------------------------------------------------------------------ lifetime
+    @property
+    def rank_files(self) -> list[Path]:
+        """The per-rank frame files of a run of several ranks (empty for one rank)."""
+        return list(self._rank_paths)
+
+    def frame_rank_rows(self, i: int) -> np.ndarray:
+        """Rows of frame ``i`` in each rank file (a one-rank file: its one count)."""
+        if self._rank_rows:
+            return self._rank_rows[i].copy()
+        return np.array([self._file["frames"][self._frame_names[i]]["id"].shape[0]])
+
     def close(self) -> None:
+        for f in getattr(self, "_rank_files", []):
+            f.close()
         self._file.close()
 
     def __enter__(self) -> Results:

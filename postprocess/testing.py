@@ -226,3 +226,49 @@ def write_synthetic_results(
 
         write_xdmf(path)
     return path
+
+
+def split_into_rank_files(path: str | os.PathLike, ranks: int) -> list[Path]:
+    """Rewrite a one-rank results.h5 (schema 1) as a run of ``ranks`` MPI ranks writes it
+    (schema 2, docs/formats.md): each frame's rows cut into ``ranks`` consecutive pieces,
+    piece r in ``<stem>.rankNNNN.h5`` beside it (the last piece of every frame empty, as a
+    rank that holds no particle writes it), results.h5 keeping ``rank_rows``. Joined in
+    rank order the pieces give the original rows. Returns the rank files' paths."""
+    path = Path(path)
+    names = [f"{path.stem}.rank{r:04d}.h5" for r in range(ranks)]
+    with h5py.File(path, "a") as f:
+        sha = f.attrs["case_sha256"]
+        frames = f["frames"]
+        outs = [h5py.File(path.parent / n, "w") for n in names]
+        try:
+            for r, o in enumerate(outs):
+                o.attrs.update(
+                    schema="hydrosph-results-rank",
+                    schema_version=np.int64(2),
+                    code_version=f.attrs["code_version"],
+                    case_sha256=sha,
+                    rank=np.int64(r),
+                    ranks=np.int64(ranks),
+                    status="complete",
+                )
+                o.create_group("frames").attrs["count"] = np.int64(len(frames))
+            for name in sorted(frames):
+                g = frames[name]
+                n = g["id"].shape[0]
+                cuts = np.r_[np.linspace(0, n, ranks, dtype=np.int64), n]
+                for r, o in enumerate(outs):
+                    p = o["frames"].create_group(name)
+                    p.attrs.update(dict(g.attrs))
+                    for field in g:
+                        d = p.create_dataset(field, data=g[field][cuts[r] : cuts[r + 1]])
+                        d.attrs.update(dict(g[field].attrs))
+                for field in list(g):
+                    del g[field]
+                g["rank_rows"] = np.diff(cuts).astype(np.int64)
+        finally:
+            for o in outs:
+                o.close()
+        f.attrs["schema_version"] = np.int64(2)
+        f.attrs["ranks"] = np.int64(ranks)
+        f.create_dataset("rank_files", data=np.array(names, dtype=h5py.string_dtype()))
+    return [path.parent / n for n in names]

@@ -361,6 +361,11 @@ def stage_solve(run_dir: Path, params: dict, say: Callable[[str], None]) -> dict
     # An old results.h5 must not survive a failing re-solve looking finished.
     for stale in (results, run_dir / "results.h5.failed", run_dir / "results.xdmf"):
         stale.unlink(missing_ok=True)
+    if not restart:
+        # a run of several ranks leaves its frames in results.rankNNNN.h5 (formats.md);
+        # a restart continues its .part files, a fresh solve starts without any
+        for stale in run_dir.glob("results.rank[0-9][0-9][0-9][0-9].h5*"):
+            stale.unlink(missing_ok=True)
     write_json(attempt_file, {**identity, "started": time.time()})
 
     base = [str(solver), str(case), "-o", str(results), "--backend", params["backend"]]

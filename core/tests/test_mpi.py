@@ -4,20 +4,22 @@ and 4 ranks (`mpirun --oversubscribe`, CPU backend, one thread per rank), with s
 with maps slabs cannot express (checkerboards whose ranks touch at corners, an L-shaped
 split at the solver's own cell resolution), inlets and outlets across ranks, restart on
 the same rank count, a map for another rank count refused, and a killed rank ending the
-job."""
+job. Under mpirun each rank writes its frames to its own results.rankNNNN.h5 (results
+schema 2); the frames are read through hydrosph.postprocess, which joins them."""
 
 import os
 import shutil
 import signal
 import subprocess
 import time
+import xml.etree.ElementTree as ET
 
 import h5py
 import numpy as np
 import pytest
-
 from casegen import solver_path
 from cases import dam_break_2d, inlet_channel_2d, poiseuille_2d
+from hydrosph.postprocess import ResultsFormatError, open_results
 
 MPIRUN = shutil.which("mpirun")
 # cpu in make test; on the GPU machine HYDROSPH_MPI_BACKEND=cuda runs the ranks on the one
@@ -60,10 +62,11 @@ def run(case, out, ranks, *args, timeout=600):
 
 
 def final(path):
+    with open_results(path) as res:
+        last = res.frame(-1)
+    order = np.argsort(last["id"])
+    d = {k: last[k][order] for k in ("id", "position", "velocity", "density", "kind")}
     with h5py.File(path) as f:
-        last = f["frames"][sorted(f["frames"])[-1]]
-        order = np.argsort(last["id"][:])
-        d = {k: last[k][:][order] for k in ("id", "position", "velocity", "density", "kind")}
         for k in ("n_particles", "kinetic_energy", "total_mass", "spawned", "deleted", "dt"):
             d[k] = f["diagnostics/" + k][:]
         d["ranks"] = int(f.attrs["ranks"])
@@ -108,6 +111,37 @@ def test_same_case_on_several_ranks(dam_break_runs, ranks):
     a, b = dam_break_runs[1], dam_break_runs[ranks]
     assert b["ranks"] == ranks
     assert_same_as_one_rank(a, b)
+    check_rank_files(dam_break_runs["dir"] / f"r{ranks}" / "results.h5", ranks)
+    # every frame, not only the last: the same particle set and count as on one rank
+    one = dam_break_runs["dir"] / "r1" / "results.h5"
+    mine = dam_break_runs["dir"] / f"r{ranks}" / "results.h5"
+    with open_results(one) as r1, open_results(mine) as rn:
+        # the same steps; their dt differ by round-off once the surge crosses a cut
+        np.testing.assert_allclose(rn.frame_times, r1.frame_times, rtol=1e-6)
+        for i in range(r1.n_frames):
+            np.testing.assert_array_equal(
+                np.sort(r1.frame(i, ("id",))["id"]), np.sort(rn.frame(i, ("id",))["id"])
+            )
+
+
+def test_one_rank_writes_no_rank_files(dam_break_runs):
+    """Without mpirun results.h5 holds its frames (schema 1) and no rank file is made."""
+    d = dam_break_runs["dir"] / "r1"
+    assert not list(d.glob("*.rank*.h5"))
+    with h5py.File(d / "results.h5") as f:
+        assert f.attrs["schema_version"] == 1 and "rank_files" not in f
+        assert "id" in f["frames/000000"]
+    frames = check_xdmf(d / "results.xdmf")
+    assert all(len(p) == 1 and p[0][0] == "results.h5" for _, p in frames)
+
+
+def test_a_missing_rank_file_is_named(dam_break_runs, tmp_path):
+    """The reader of a 2-rank results.h5 whose rank file 1 is gone: one message naming it."""
+    src = dam_break_runs["dir"] / "r2"
+    for name in ("results.h5", "results.rank0000.h5"):
+        shutil.copy(src / name, tmp_path / name)
+    with pytest.raises(ResultsFormatError, match=r"results\.rank0001\.h5 \(rank 1 of the 2"):
+        open_results(tmp_path / "results.h5")
 
 
 def assert_same_as_one_rank(a, b):
@@ -127,12 +161,65 @@ def assert_same_as_one_rank(a, b):
 def frames_until(path, t_max):
     """(time, positions by id, kinetic energy) of every frame up to t_max."""
     out = []
-    with h5py.File(path) as f:
-        for k in sorted(f["frames"]):
-            fr = f["frames"][k]
-            if fr.attrs["time"] <= t_max * (1 + 1e-9):
-                out.append((fr.attrs["time"], fr["position"][:][np.argsort(fr["id"][:])]))
+    with open_results(path) as res:
+        for i, t in enumerate(res.frame_times):
+            if t <= t_max * (1 + 1e-9):
+                fr = res.frame(i, ("id", "position"))
+                out.append((t, fr["position"][np.argsort(fr["id"])]))
     return out
+
+
+def check_xdmf(xdmf):
+    """Every HDF DataItem of the XDMF names an existing file and dataset of the shape it
+    declares; returns the frames as (time, [(file, group, rows), ...])."""
+    root = ET.parse(xdmf).getroot()
+    temporal = root.find("Domain/Grid")
+    assert temporal.get("CollectionType") == "Temporal"
+    frames = []
+    for fr in temporal.findall("Grid"):
+        time = float(fr.find("Time").get("Value"))
+        pieces = fr.findall("Grid") if fr.get("GridType") == "Collection" else [fr]
+        got = []
+        for g in pieces:
+            n = int(g.find("Topology").get("NumberOfElements"))
+            groups = set()
+            for item in g.iter("DataItem"):
+                assert item.get("Format") == "HDF"
+                name, path = item.text.strip().split(":")
+                h5 = xdmf.parent / name
+                assert h5.exists(), item.text
+                dims = tuple(int(x) for x in item.get("Dimensions").split())
+                assert dims[0] == n, item.text
+                with h5py.File(h5) as f:
+                    assert path in f, item.text
+                    assert f[path].shape == dims, (item.text, f[path].shape)
+                groups.add((name, path.rsplit("/", 1)[0]))
+            assert len(groups) == 1
+            got.append((*groups.pop(), n))
+        frames.append((time, got))
+    return frames
+
+
+def check_rank_files(out, ranks):
+    """results.h5 of several ranks: schema 2, one rank file per rank beside it, the reader
+    joining them, and one XDMF whose every frame is a spatial collection of rank files."""
+    d = out.parent
+    assert sorted(p.name for p in d.glob("results.rank*.h5")) == [
+        f"results.rank{r:04d}.h5" for r in range(ranks)
+    ]
+    assert not list(d.glob("*.part"))
+    with h5py.File(out) as f:
+        assert f.attrs["schema_version"] == 2
+        assert "id" not in f["frames/000000"]
+    with open_results(out) as res:
+        times, counts = res.frame_times, [res.frame_rank_rows(i) for i in range(res.n_frames)]
+        n = [res.frame(i, ("id",))["id"].size for i in range(res.n_frames)]
+    assert [c.sum() for c in counts] == n
+    frames = check_xdmf(d / "results.xdmf")
+    np.testing.assert_array_equal([t for t, _ in frames], times)
+    for (_, pieces), c in zip(frames, counts, strict=True):
+        want = [(f"results.rank{r:04d}.h5", int(c[r])) for r in range(ranks) if c[r] > 0]
+        assert [(name, rows) for name, _, rows in pieces] == want
 
 
 def solver_cells(case):
@@ -352,6 +439,16 @@ def test_restart_on_two_ranks_is_bit_identical(mpi_solver, tmp_path, with_map):
     a, b = final(tmp_path / "full" / "results.h5"), final(tmp_path / "part" / "results.h5")
     for k in ("position", "velocity", "density", "kinetic_energy", "dt"):
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    # the restarted rank files: the frames before the checkpoint kept, those after it
+    # rewritten, every frame equal to the uninterrupted run's
+    check_rank_files(tmp_path / "part" / "results.h5", 2)
+    with open_results(tmp_path / "full" / "results.h5") as fa:
+        with open_results(tmp_path / "part" / "results.h5") as fb:
+            np.testing.assert_array_equal(fa.frame_times, fb.frame_times)
+            for i in range(fa.n_frames):
+                x, y = fa.frame(i), fb.frame(i)
+                for k in ("id", "position", "velocity", "density"):
+                    np.testing.assert_array_equal(x[k], y[k], err_msg=f"frame {i} {k}")
     # another rank count is refused, naming the one that wrote it
     r = run(case, tmp_path / "other" / "results.h5", 1, "--restart", str(tmp_path / "restart.h5"))
     assert r.returncode == 2 and "mpirun -np 2" in r.stderr, r.stderr

@@ -4,7 +4,8 @@ import meshio
 import numpy as np
 import pytest
 import pyvista as pv
-from hydrosph.postprocess import XdmfCheckError, check_xdmf, export_vtu, open_results
+from hydrosph.postprocess import XdmfCheckError, check_xdmf, export_vtu, open_results, write_xdmf
+from hydrosph.postprocess.testing import split_into_rank_files, write_synthetic_results
 
 
 def test_xdmf_opens_every_frame(synthetic):
@@ -35,3 +36,17 @@ def test_export_vtu(synthetic, tmp_path):
     grid = pv.read(out)  # VTK, as ParaView reads it
     assert grid.n_points == grid.n_cells == fr["id"].size
     assert "pressure" in grid.point_data
+
+
+def test_xdmf_of_rank_files_opens_every_frame(tmp_path):
+    """Schema 2: write_xdmf makes each frame a spatial collection of the rank files (the
+    empty piece left out); VTK's reader gives the joined frame, positions as the reader's."""
+    p = write_synthetic_results(tmp_path / "results.h5", xdmf=False)
+    split_into_rank_files(p, 3)
+    x = write_xdmf(p)
+    text = x.read_text()
+    assert 'CollectionType="Spatial"' in text and "results.rank0001.h5:/frames/000000" in text
+    assert "results.rank0002.h5" not in text  # its pieces are all empty
+    steps = check_xdmf(x, p)
+    with open_results(p) as res:
+        assert [n for _, n in steps] == [res.frame(i)["id"].size for i in range(res.n_frames)]

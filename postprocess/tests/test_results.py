@@ -6,7 +6,13 @@ import h5py
 import numpy as np
 import pytest
 from hydrosph.postprocess import ResultsFormatError, front_position, open_results
-from hydrosph.postprocess.testing import G, front_analytic, level_analytic, write_synthetic_results
+from hydrosph.postprocess.testing import (
+    G,
+    front_analytic,
+    level_analytic,
+    split_into_rank_files,
+    write_synthetic_results,
+)
 
 
 def test_provenance_and_frame_times(synthetic):
@@ -66,9 +72,73 @@ def test_frame_reads_one_frame(synthetic):
 
 
 def test_other_schema_version_is_named(tmp_path):
-    p = write_synthetic_results(tmp_path / "old.h5", schema_version=2)
-    with pytest.raises(ResultsFormatError, match=r"old\.h5: schema_version is 2"):
+    p = write_synthetic_results(tmp_path / "old.h5", schema_version=3)
+    with pytest.raises(ResultsFormatError, match=r"old\.h5: schema_version is 3"):
         open_results(p)
+
+
+def _rank_split(tmp_path, ranks=3):
+    (tmp_path / "one").mkdir()
+    one = write_synthetic_results(tmp_path / "one" / "results.h5", xdmf=False)
+    (tmp_path / "many").mkdir()
+    many = tmp_path / "many" / "results.h5"
+    many.write_bytes(one.read_bytes())
+    return one, many, split_into_rank_files(many, ranks)
+
+
+def test_rank_files_read_as_one_frame(tmp_path):
+    """Schema 2 (a run of several ranks): every frame joins the rank files' rows in rank
+    order, so it equals the one-file frame row for row; probes are unchanged."""
+    one, many, files = _rank_split(tmp_path)
+    with open_results(one) as a, open_results(many) as b:
+        assert b.rank_files == files and a.rank_files == []
+        np.testing.assert_array_equal(a.frame_times, b.frame_times)
+        for i in range(a.n_frames):
+            x, y = a.frame(i), b.frame(i)
+            assert set(x) == set(y)
+            for k in x:
+                np.testing.assert_array_equal(x[k], y[k], err_msg=f"frame {i} {k}")
+            assert b.frame_rank_rows(i).sum() == x["id"].size
+            assert b.frame_rank_rows(i)[-1] == 0
+        assert b.frame(2, ("position",))["position"].shape == a.frame(2)["position"].shape
+        assert b.gauges().equals(a.gauges().assign_attrs(b.gauges().attrs))
+        assert front_position(b).equals(front_position(a))
+
+
+def test_missing_rank_file_is_named(tmp_path):
+    _, many, files = _rank_split(tmp_path)
+    files[1].unlink()
+    with pytest.raises(
+        ResultsFormatError, match=r"results\.rank0001\.h5 \(rank 1 of the 3 .*rank file missing"
+    ):
+        open_results(many)
+
+
+@pytest.mark.parametrize(
+    "damage,message",
+    [
+        (lambda f: f.attrs.__setitem__("case_sha256", "1" * 64), "case_sha256="),
+        (lambda f: f.attrs.__setitem__("rank", 0), "rank=0 \\(expected 2\\)"),
+        (lambda f: _drop_rows(f), "rows 1 "),
+        (lambda f: f["frames"].attrs.__setitem__("count", 4), "has 4 frames"),
+    ],
+    ids=["other-case", "wrong-rank", "rows", "count"],
+)
+def test_mismatching_rank_file_is_named(tmp_path, damage, message):
+    _, many, files = _rank_split(tmp_path)
+    with h5py.File(files[2], "a") as f:
+        damage(f)
+    with pytest.raises(ResultsFormatError, match=r"results\.rank0002\.h5 .*" + message):
+        open_results(many)
+
+
+def _drop_rows(f):
+    """Rank 2's piece of frame 4 is empty (see split_into_rank_files): give it one row."""
+    g = f["frames/000004"]
+    for k in list(g):
+        shape = (1, *g[k].shape[1:])
+        del g[k]
+        g[k] = np.zeros(shape)
 
 
 def test_wrong_schema_and_missing_probe(tmp_path):

@@ -58,6 +58,9 @@ class Solver {
   virtual ProbeSample sample_now() = 0;
   // Collective over the ranks: rank 0 gets every rank's particles, the others nothing.
   virtual void download(HostState& out) = 0;
+  // This rank's own particles only (halo copies out; no communication): what a rank
+  // writes to its own frame file under MPI. On one rank the same as download.
+  virtual void download_owned(HostState& out) = 0;
   virtual void restore(const HostState& state, const SolverClock& clock) = 0;
   virtual SolverClock clock() const = 0;
   // Non-zero after a stage produced a non-finite value or a particle left the domain.

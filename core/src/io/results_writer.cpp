@@ -3,6 +3,7 @@
 #include <limits>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -123,18 +124,82 @@ void create_probe_layout(hid_t f, const Case& c) {
   }
 }
 
+std::string frame_name(long long k) {
+  char name[32];
+  std::snprintf(name, sizeof name, "/frames/%06lld", k);
+  return name;
+}
+
+// The particle datasets of one frame (docs/formats.md, /frames): the same in results.h5
+// of a one-rank run and in each rank file of a run of several.
+void write_frame_group(hid_t file, const std::string& name, const HostState& s, double time, long long step,
+                       const CaseConfig& cfg) {
+  h5::Handle g = h5::create_group(file, name);
+  h5::write_attr(g.id(), "time", time);
+  h5::write_attr(g.id(), "step", step);
+  const hsize_t n = s.size();
+  std::vector<long long> id(s.id.begin(), s.id.end());
+  const TaitEos eos(cfg.rho0, cfg.c0, cfg.gamma);
+  std::vector<float> p(n);
+  for (size_t i = 0; i < n; ++i) p[i] = eos.pressure(s.density[i]);
+  h5::write_dataset(g.id(), "id", H5T_NATIVE_LLONG, id.data(), {n}, "1", "particle row in case.h5");
+  h5::write_dataset(g.id(), "position", H5T_NATIVE_DOUBLE, s.position.data(), {n, 3}, "m", "position");
+  h5::write_dataset(g.id(), "velocity", H5T_NATIVE_FLOAT, s.velocity.data(), {n, 3}, "m/s", "velocity");
+  h5::write_dataset(g.id(), "density", H5T_NATIVE_FLOAT, s.density.data(), {n}, "kg/m3", "density");
+  h5::write_dataset(g.id(), "pressure", H5T_NATIVE_FLOAT, p.data(), {n}, "Pa", "pressure (Tait EOS)");
+  h5::write_dataset(g.id(), "kind", H5T_NATIVE_UINT8, s.kind.data(), {n}, "1", "0 fluid, 1 boundary, 2 lj boundary");
+}
+
+void set_frame_count(hid_t file, long long count) {
+  h5::Handle fr = h5::open_group(file, "/frames");
+  h5::write_attr(fr.id(), "count", count);
+}
+
+// Frames written after the restart point are dropped.
+void drop_frames_from(hid_t f, long long frames) {
+  for (long long k = frames;; ++k) {
+    const std::string name = frame_name(k);
+    if (!h5::exists(f, name)) break;
+    H5Ldelete(f, name.c_str(), H5P_DEFAULT);
+  }
+}
+
 }  // namespace
 
-ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const Solver& s)
-    : final_(final_path), case_(c) {
-  // the output folder is made if missing (a run folder of a fresh study)
+std::string ResultsWriter::rank_file_path(const std::string& final_path, int rank) {
+  fs::path p(final_path);
+  char tail[32];
+  std::snprintf(tail, sizeof tail, ".rank%04d.h5", rank);
+  return (p.parent_path() / (p.stem().string() + tail)).string();
+}
+
+ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, Solver& s)
+    : final_(final_path), case_(c), comm_(&s.comm()), rank_(s.rank()), ranks_(s.ranks()), multi_(s.ranks() > 1) {
+  // the output folder is made if missing (a run folder of a fresh study); by every rank,
+  // since each writes its own file there
   const fs::path dir = fs::path(final_path).parent_path();
   std::error_code ec;
   if (!dir.empty()) fs::create_directories(dir, ec);
+  if (multi_) {
+    rank_final_ = rank_file_path(final_path, rank_);
+    rank_file_ = h5::create_file(rank_final_ + ".part");
+    const hid_t r = rank_file_.id();
+    h5::write_attr(r, "schema", std::string("hydrosph-results-rank"));
+    h5::write_attr(r, "schema_version", 2LL);
+    h5::write_attr(r, "code_version", code_version());
+    h5::write_attr(r, "case_sha256", c.sha256);
+    h5::write_attr(r, "rank", (long long)rank_);
+    h5::write_attr(r, "ranks", (long long)ranks_);
+    h5::write_attr(r, "status", std::string("running"));
+    h5::create_group(r, "/frames");
+    set_frame_count(r, 0);
+  }
+  if (!root()) return;
   file_ = h5::create_file(part_path());
   const hid_t f = file_.id();
   h5::write_attr(f, "schema", std::string("hydrosph-results"));
-  h5::write_attr(f, "schema_version", 1LL);
+  // version 2: the frames' rows live in the rank files (docs/formats.md)
+  h5::write_attr(f, "schema_version", multi_ ? 2LL : 1LL);
   h5::write_attr(f, "code_version", code_version());
   h5::write_attr(f, "case_file", c.path);
   h5::write_attr(f, "case_sha256", c.sha256);
@@ -146,12 +211,45 @@ ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, const
   h5::write_attr(f, "status", std::string("running"));
   copy_config(f, c.config);
   h5::create_group(f, "/frames");
+  if (multi_) {
+    // names relative to results.h5, so that the folder can be moved as a whole
+    std::vector<std::string> names;
+    for (int r = 0; r < ranks_; ++r) names.push_back(fs::path(rank_file_path(final_path, r)).filename().string());
+    h5::write_strings(f, "/rank_files", names);
+  }
   create_probe_layout(f, c);
 }
 
-ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, long long probe_rows,
+void ResultsWriter::open_rank_file_for_restart(long long frames) {
+  rank_final_ = rank_file_path(final_, rank_);
+  const std::string part = rank_final_ + ".part";
+  if (!fs::exists(part) && fs::exists(rank_final_)) fs::rename(rank_final_, part);
+  if (!fs::exists(part))
+    throw InputError(part + ": the frames of rank " + std::to_string(rank_) +
+                     " of the interrupted run are needed to restart (written beside results.h5)");
+  rank_file_ = h5::open_file_rw(part);
+  const hid_t r = rank_file_.id();
+  drop_frames_from(r, frames);
+  for (long long k = 0; k < frames; ++k)
+    if (!h5::exists(r, frame_name(k)))
+      throw InputError(part + ": has no frame " + frame_name(k) + ", the checkpoint counts " +
+                       std::to_string(frames) + " frames before it");
+  set_frame_count(r, frames);
+  h5::write_attr(r, "status", std::string("running"));
+}
+
+ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, Comm& comm, long long probe_rows,
                              long long frames)
-    : final_(final_path), case_(c), rows_(probe_rows), frames_(frames) {
+    : final_(final_path),
+      case_(c),
+      comm_(&comm),
+      rank_(comm.rank()),
+      ranks_(comm.size()),
+      multi_(comm.size() > 1),
+      rows_(probe_rows),
+      frames_(frames) {
+  if (multi_) open_rank_file_for_restart(frames);
+  if (!root()) return;
   // An interrupted run left results.h5.part; a run stopped by --max-steps finished its
   // file, which the restart reopens and continues.
   if (!fs::exists(part_path()) && fs::exists(final_)) fs::rename(final_, part_path());
@@ -179,56 +277,61 @@ ResultsWriter::ResultsWriter(const std::string& final_path, const Case& c, long 
       prev_volume_.insert(prev_volume_.end(), v.end() - long(w), v.end());
     }
   }
-  // frames written after the checkpoint are dropped
-  for (long long k = frames;; ++k) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/frames/%06lld", k);
-    if (!h5::exists(f, name)) break;
-    H5Ldelete(f, name, H5P_DEFAULT);
-  }
+  drop_frames_from(f, frames);
   for (long long k = 0; k < frames; ++k) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/frames/%06lld", k);
+    const std::string name = frame_name(k);
     h5::Handle g = h5::open_group(f, name);
     frame_times_.push_back(h5::read_attr_double(g.id(), "time", name));
-    frame_sizes_.push_back(h5::dataset_shape(f, std::string(name) + "/id", name)[0]);
+    if (multi_)
+      frame_rank_rows_.push_back(h5::read_ints(f, name + "/rank_rows", name + "/rank_rows"));
+    else
+      frame_sizes_.push_back(h5::dataset_shape(f, name + "/id", name)[0]);
   }
 }
 
 ResultsWriter::~ResultsWriter() {
-  if (!done_ && file_) {
+  if (!done_) {
     // an exception unwound past us: keep nothing that looks finished
     file_.reset();
+    rank_file_.reset();
   }
 }
 
 void ResultsWriter::write_frame(const HostState& s, double time, long long step) {
-  char name[32];
-  std::snprintf(name, sizeof name, "/frames/%06lld", frames_);
+  const std::string name = frame_name(frames_);
+  if (!multi_) {
+    write_frame_group(file_.id(), name, s, time, step, case_.config);
+    ++frames_;
+    frame_times_.push_back(time);
+    frame_sizes_.push_back(s.size());
+    set_frame_count(file_.id(), frames_);
+    H5Fflush(file_.id(), H5F_SCOPE_GLOBAL);
+    return;
+  }
+  // Each rank its own rows in its own file; rank 0 gathers only the row counts (8 bytes
+  // a rank) for the index and the XDMF.
+  write_frame_group(rank_file_.id(), name, s, time, step, case_.config);
+  ++frames_;
+  set_frame_count(rank_file_.id(), frames_);
+  H5Fflush(rank_file_.id(), H5F_SCOPE_GLOBAL);
+  const long long n = (long long)s.size();
+  const std::vector<char> all = comm_->gather(&n, sizeof n);
+  if (!root()) return;
+  std::vector<long long> rows(static_cast<size_t>(ranks_));
+  std::memcpy(rows.data(), all.data(), rows.size() * sizeof(long long));
   h5::Handle g = h5::create_group(file_.id(), name);
   h5::write_attr(g.id(), "time", time);
   h5::write_attr(g.id(), "step", step);
-  const hsize_t n = s.size();
-  std::vector<long long> id(s.id.begin(), s.id.end());
-  const TaitEos eos(case_.config.rho0, case_.config.c0, case_.config.gamma);
-  std::vector<float> p(n);
-  for (size_t i = 0; i < n; ++i) p[i] = eos.pressure(s.density[i]);
-  h5::write_dataset(g.id(), "id", H5T_NATIVE_LLONG, id.data(), {n}, "1", "particle row in case.h5");
-  h5::write_dataset(g.id(), "position", H5T_NATIVE_DOUBLE, s.position.data(), {n, 3}, "m", "position");
-  h5::write_dataset(g.id(), "velocity", H5T_NATIVE_FLOAT, s.velocity.data(), {n, 3}, "m/s", "velocity");
-  h5::write_dataset(g.id(), "density", H5T_NATIVE_FLOAT, s.density.data(), {n}, "kg/m3", "density");
-  h5::write_dataset(g.id(), "pressure", H5T_NATIVE_FLOAT, p.data(), {n}, "Pa", "pressure (Tait EOS)");
-  h5::write_dataset(g.id(), "kind", H5T_NATIVE_UINT8, s.kind.data(), {n}, "1", "0 fluid, 1 boundary, 2 lj boundary");
-  ++frames_;
+  h5::write_dataset(g.id(), "rank_rows", H5T_NATIVE_LLONG, rows.data(), {hsize_t(ranks_)}, "1",
+                    "rows of this frame in each rank file (/rank_files)");
   frame_times_.push_back(time);
-  frame_sizes_.push_back(n);
-  h5::Handle fr = h5::open_group(file_.id(), "/frames");
-  if (h5::has_attr(fr.id(), "count")) H5Adelete(fr.id(), "count");
-  h5::write_attr(fr.id(), "count", frames_);
+  frame_rank_rows_.push_back(rows);
+  set_frame_count(file_.id(), frames_);
   H5Fflush(file_.id(), H5F_SCOPE_GLOBAL);
 }
 
 void ResultsWriter::write_sample(const ProbeSample& p, double wall) {
+  if (!root()) return;  // probes and diagnostics are reduced to rank 0 and written there
   const hid_t f = file_.id();
   h5::append_row(f, "/probes/time", H5T_NATIVE_DOUBLE, &p.time);
   h5::append_row(f, "/diagnostics/time", H5T_NATIVE_DOUBLE, &p.time);
@@ -272,19 +375,17 @@ void ResultsWriter::write_sample(const ProbeSample& p, double wall) {
 
 void ResultsWriter::write_xdmf(const std::string& xdmf_path, const std::string& h5_name) {
   std::ostringstream x;
-  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
-    << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (size_t k = 0; k < frame_times_.size(); ++k) {
-    char g[32];
-    std::snprintf(g, sizeof g, "/frames/%06zu", k);
-    const size_t n = frame_sizes_[k];
-    x.precision(17);
-    x << "   <Grid Name=\"frame" << k << "\" GridType=\"Uniform\">\n"
-      << "    <Time Value=\"" << frame_times_[k] << "\"/>\n"
-      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
-      << "    <Geometry GeometryType=\"XYZ\">\n"
-      << "     <DataItem Dimensions=\"" << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
-      << h5_name << ":" << g << "/position</DataItem>\n    </Geometry>\n";
+  x.precision(17);
+  // One polyvertex grid over the rows of `group` in `file`; `time` < 0: no Time (the
+  // grid is a piece of a spatial collection that carries it).
+  auto uniform = [&](const std::string& name, double time, size_t n, const std::string& file,
+                     const std::string& group, const std::string& ind) {
+    x << ind << "<Grid Name=\"" << name << "\" GridType=\"Uniform\">\n";
+    if (time >= 0) x << ind << " <Time Value=\"" << time << "\"/>\n";
+    x << ind << " <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
+      << ind << " <Geometry GeometryType=\"XYZ\">\n"
+      << ind << "  <DataItem Dimensions=\"" << n << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+      << file << ":" << group << "/position</DataItem>\n" << ind << " </Geometry>\n";
     const struct {
       const char *name, *type, *num;
       int prec, comps;
@@ -294,10 +395,31 @@ void ResultsWriter::write_xdmf(const std::string& xdmf_path, const std::string& 
                  {"kind", "Scalar", "UChar", 1, 1},
                  {"id", "Scalar", "Int", 8, 1}};
     for (const auto& a : attrs) {
-      x << "    <Attribute Name=\"" << a.name << "\" AttributeType=\"" << a.type << "\" Center=\"Node\">\n"
-        << "     <DataItem Dimensions=\"" << n << (a.comps == 3 ? " 3" : "") << "\" NumberType=\"" << a.num
-        << "\" Precision=\"" << a.prec << "\" Format=\"HDF\">" << h5_name << ":" << g << "/" << a.name
-        << "</DataItem>\n    </Attribute>\n";
+      x << ind << " <Attribute Name=\"" << a.name << "\" AttributeType=\"" << a.type << "\" Center=\"Node\">\n"
+        << ind << "  <DataItem Dimensions=\"" << n << (a.comps == 3 ? " 3" : "") << "\" NumberType=\"" << a.num
+        << "\" Precision=\"" << a.prec << "\" Format=\"HDF\">" << file << ":" << group << "/" << a.name
+        << "</DataItem>\n" << ind << " </Attribute>\n";
+    }
+    x << ind << "</Grid>\n";
+  };
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+    << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (size_t k = 0; k < frame_times_.size(); ++k) {
+    const std::string g = frame_name((long long)k);
+    if (!multi_) {
+      uniform("frame" + std::to_string(k), frame_times_[k], frame_sizes_[k], h5_name, g, "   ");
+      continue;
+    }
+    // Several ranks: a spatial collection of the rank files' pieces, so that ParaView
+    // shows one frame of all particles. A rank without rows that frame has no piece (a
+    // zero-size HDF DataItem is not read by every XDMF reader).
+    x << "   <Grid Name=\"frame" << k << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+      << "    <Time Value=\"" << frame_times_[k] << "\"/>\n";
+    for (int r = 0; r < ranks_; ++r) {
+      const long long n = frame_rank_rows_[k][size_t(r)];
+      if (n <= 0) continue;
+      uniform("frame" + std::to_string(k) + "_rank" + std::to_string(r), -1, size_t(n),
+              fs::path(rank_file_path(final_, r)).filename().string(), g, "    ");
     }
     x << "   </Grid>\n";
   }
@@ -308,6 +430,18 @@ void ResultsWriter::write_xdmf(const std::string& xdmf_path, const std::string& 
 }
 
 void ResultsWriter::finish(const RunSummary& r) {
+  if (multi_) {
+    h5::write_attr(rank_file_.id(), "status", std::string("complete"));
+    rank_file_.reset();
+    fs::rename(rank_final_ + ".part", rank_final_);
+    // every rank file in place before results.h5 (which names them) appears
+    long long one = 1;
+    comm_->sum(&one, 1);
+    if (!root()) {
+      done_ = true;
+      return;
+    }
+  }
   const hid_t f = file_.id();
   h5::write_attr(f, "status", std::string("complete"));
   h5::write_attr(f, "steps", r.steps);
@@ -333,13 +467,23 @@ void ResultsWriter::finish(const RunSummary& r) {
 
 void ResultsWriter::fail(const std::string& why) {
   if (done_) return;
+  if (rank_file_) {
+    h5::write_attr(rank_file_.id(), "status", std::string("failed: ") + why);
+    rank_file_.reset();
+  }
+  if (multi_) {
+    std::error_code ec;
+    fs::rename(rank_final_ + ".part", rank_final_ + ".failed", ec);
+  }
   if (file_) {
     h5::write_attr(file_.id(), "status", std::string("failed: ") + why);
     file_.reset();
   }
-  const std::string failed = final_ + ".failed";
-  std::error_code ec;
-  fs::rename(part_path(), failed, ec);
+  if (root()) {
+    const std::string failed = final_ + ".failed";
+    std::error_code ec;
+    fs::rename(part_path(), failed, ec);
+  }
   done_ = true;
 }
 

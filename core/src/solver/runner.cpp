@@ -75,9 +75,12 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   std::unique_ptr<ResultsWriter> w;
   HostState st;
   const bool restart = !o.restart_path.empty();
-  // Under MPI every rank runs this loop (downloads and samples are collective); rank 0
-  // alone writes results and checkpoints and reports progress.
+  // Under MPI every rank runs this loop (downloads and samples are collective); each rank
+  // writes its own particles of the frames to its rank file, rank 0 alone writes
+  // results.h5 (probes, diagnostics, the frame index) and the checkpoints (gathered) and
+  // reports progress.
   const bool root = s.rank() == 0, out = o.write_results;
+  const bool writes = out && (root || s.ranks() > 1);
   const bool quiet = o.quiet || !root;
   if (restart) {
     CheckpointData cp = read_checkpoint(o.restart_path, c);
@@ -91,8 +94,9 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
     next_probe = cp.next_probe;
     next_frame = cp.next_frame;
     next_cp = cp.next_checkpoint;
-    if (out && root) w = std::make_unique<ResultsWriter>(o.results_path, c, cp.probe_rows, cp.frames);
-  } else if (out && root) {
+    // the frame and row counts are rank 0's (from the checkpoint, the same on every rank)
+    if (writes) w = std::make_unique<ResultsWriter>(o.results_path, c, s.comm(), cp.probe_rows, cp.frames);
+  } else if (writes) {
     w = std::make_unique<ResultsWriter>(o.results_path, c, s);
   }
   const auto t0 = Clock::now();
@@ -126,7 +130,7 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   };
 
   if (!restart && out) {
-    s.download(st);
+    s.download_owned(st);  // each rank its own rows (one rank: all)
     if (w) w->write_frame(st, 0.0, 0);
     next_frame = 0;
     advance(next_frame, k.output_interval, 0.0);
@@ -154,13 +158,13 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
       fail(s.error_flags() & 1u ? "a particle left the domain" : "non-finite state or time step");
     if (want) {
       check_sample(ps);
-      if (w) w->write_sample(ps, wall());
+      if (w && root) w->write_sample(ps, wall());
       last_sample_time = ps.time;
       advance(next_probe, k.probe_interval, ps.time);
     }
     const SolverClock ck = s.clock();
     if (out && ck.time >= next_frame * (1 - 1e-12) && ck.time < t_stop) {
-      s.download(st);
+      s.download_owned(st);
       if (w) w->write_frame(st, ck.time, ck.step);
       advance(next_frame, k.output_interval, ck.time);
     }
@@ -194,7 +198,8 @@ RunSummary run_case(const Case& c, Solver& s, const RunOptions& o) {
   if (root)
     write_checkpoint(checkpoint, c, st, end, w ? w->probe_rows() : 0, w ? w->frames() : 0, next_probe,
                      next_frame, next_cp, s.backend(), s.ranks());
-  if (w && end.time > last_sample_time) w->write_sample(ps, wall());
+  if (w && root && end.time > last_sample_time) w->write_sample(ps, wall());
+  if (s.ranks() > 1) s.download_owned(st);  // the gathered state was the checkpoint's
   if (w) w->write_frame(st, end.time, end.step);
   RunSummary r;
   r.steps = end.step - start.step;

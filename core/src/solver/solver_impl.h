@@ -273,6 +273,12 @@ class SolverImpl final : public Solver {
     download_local(s);
   }
 
+  void download_owned(HostState& s) override {
+    if (deleted_pending_) sort_by_cell();  // compact: deleted rows out
+    download_local(s);
+    if (multi_) drop_halo_rows(s);
+  }
+
   void download_local(HostState& s) {
     std::vector<double3v> pos(n_);
     std::vector<float4v> vr(n_);
@@ -792,6 +798,37 @@ class SolverImpl final : public Solver {
       }
       offset += m;
     }
+  }
+
+  // Keeps the rows this rank owns (the halo rows are other ranks' particles, written
+  // by their owners), in their current order; rank filled in as gather_to_root does.
+  void drop_halo_rows(HostState& s) {
+    std::vector<uint8_t> halo(n_);
+    if (n_) halo_.download(halo.data(), n_);
+    size_t k = 0;
+    for (uint32_t i = 0; i < n_; ++i) {
+      if (halo[i]) continue;
+      if (k != i) {
+        for (int a = 0; a < 3; ++a) {
+          s.position[3 * k + a] = s.position[3 * size_t(i) + a];
+          s.velocity[3 * k + a] = s.velocity[3 * size_t(i) + a];
+        }
+        s.density[k] = s.density[i];
+        s.mass[k] = s.mass[i];
+        s.kind[k] = s.kind[i];
+        s.group[k] = s.group[i];
+        s.id[k] = s.id[i];
+      }
+      ++k;
+    }
+    s.position.resize(3 * k);
+    s.velocity.resize(3 * k);
+    s.density.resize(k);
+    s.mass.resize(k);
+    s.kind.resize(k);
+    s.group.resize(k);
+    s.id.resize(k);
+    s.rank.assign(k, comm_->rank());
   }
 
   // Every rank's owned rows to rank 0, each with its rank (so that a restart on the same
