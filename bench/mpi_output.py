@@ -21,7 +21,8 @@ attributes; contiguous, uncompressed, as core/src/io/h5.cpp writes them) and wri
 `--frames` frames, one after another, into files opened once (as the solver appends frames
 to its open results.h5.part):
 
-- `gather` (a, what the solver does: SolverImpl::gather_to_root + ResultsWriter::write_frame):
+- `gather` (a, what the solver did for frames before per-rank files, and does for checkpoints:
+  SolverImpl::gather_to_root + ResultsWriter::write_frame):
   every rank packs its rows as the solver's 64-byte `Row` (position, velocity, density,
   mass, group, id, rank, kind), rank 0 gathers them (sizes, then the rows: MPI_Gatherv),
   unpacks them into fields, computes the Tait pressure and writes the frame with serial HDF5.
