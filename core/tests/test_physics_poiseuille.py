@@ -21,11 +21,9 @@ def test_poiseuille_profile(solver, tmp_path):
         u = last["velocity"][:][kind == 0, 0]
     z = x[:, 2]
     analytic = gx / (2 * nu) * z * (d - z)
-    # Steady profile against the analytic one, as a fraction of u_max. Tolerance 2.5 %,
-    # not the 2 % first asked for: measured 2.1 % at h = 1.5 dp, of which 1.2 % is the
-    # eta^2 = 0.01 h^2 regularisation of the laminar term (Lo & Shao 2002, as in
-    # DualSPHysics: the factor r^2/(r^2 + eta^2) lowers the effective viscosity; with
-    # eta^2 -> 0 the error is 0.9 %), the rest the lattice sum of the operator and the
-    # no-slip wall of wall_velocity = "adami2012" (docs/solver.md, "Known limits").
+    # Steady profile against the analytic one, as a fraction of u_max, within the 2 % the
+    # core-solver issue asks. Measured 0.87 % at h = 1.5 dp: the lattice sum of the operator
+    # and the no-slip wall of wall_velocity = "adami2012" (docs/solver.md, "Known limits").
+    # (2.1 % while the laminar term kept the eta^2 = 0.01 h^2 of Lo & Shao 2002; viscosity.h.)
     err = np.abs(u - analytic).max() / u_max
-    assert err < 0.025, err
+    assert err < 0.02, err

@@ -138,10 +138,10 @@ struct ForcesEvaluator {
           const float4v gw = a.ghost[fluid_i ? j : i];
           const float4v vf = fluid_i ? vi : vj;
           const float s = fluid_i ? 1.f : -1.f;  // v_ij = v_i - v_j
-          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, inv_r2e, s * (vf.x - gw.x), s * (vf.y - gw.y),
+          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, f, s * (vf.x - gw.x), s * (vf.y - gw.y),
                                         s * (vf.z - gw.z), px, py, pz);
         } else {
-          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, r2, f, inv_r2e, vx, vy, vz, px, py, pz);
+          laminar_viscosity_lo_shao2002(p, mj, rhoi, rhoj, f, vx, vy, vz, px, py, pz);
         }
         if constexpr (Visc == ViscosityType::laminar_sps)
           sps_acceleration_dalrymple_rogers2006(tau_i, a.tau[j], mj, f, rx, ry, rz, px, py, pz);

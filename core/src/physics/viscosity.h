@@ -25,12 +25,15 @@ HYDROSPH_HD void artificial_viscosity_monaghan1992(const PhysicsParams& p, float
 
 // Laminar viscosity (Lo & Shao 2002, Appl. Ocean Res. 24:275, eq. 9; Morris et al. 1997):
 //   a_i += m_j 4 nu (r . grad_i W_ij) / ((rho_i + rho_j)(r^2 + eta^2)) v_ij.
-// r . grad_i W = F r^2 < 0, so the term relaxes v_i towards v_j.
+// r . grad_i W = F r^2 < 0, so the term relaxes v_i towards v_j. The eta^2 there keeps a
+// generic grad W / r finite as r -> 0; the kernels here give F = (1/r) dW/dr itself, finite
+// at r = 0 (sph_kernels.h), so the term is taken at eta -> 0:  m_j 4 nu F v_ij / (rho_i + rho_j).
+// The regularised form lowers the effective viscosity by the mean of r^2/(r^2 + eta^2):
+// 1.2 % of the steady Poiseuille velocity at h = 1.5 dp (test_physics_poiseuille.py).
 HYDROSPH_HD void laminar_viscosity_lo_shao2002(const PhysicsParams& p, float mj, float rhoi,
-                                               float rhoj, float r2, float f, float inv_r2e,
-                                               float vx, float vy, float vz, float& ax, float& ay,
-                                               float& az) {
-  const float s = mj * p.nu4 * f * r2 * inv_r2e / (rhoi + rhoj);
+                                               float rhoj, float f, float vx, float vy, float vz,
+                                               float& ax, float& ay, float& az) {
+  const float s = mj * p.nu4 * f / (rhoi + rhoj);
   ax += s * vx;
   ay += s * vy;
   az += s * vz;

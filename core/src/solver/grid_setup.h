@@ -25,7 +25,9 @@ constexpr size_t kDeviceBytesPerParticle = 2 * 24 + 3 * 16 + 8 + 2 + 12 + 16;
 // 1 M particles, docs/benchmarks.md) it gives 5.6e8 force-evaluations/s against 2.7e8 for
 // reach = 2 (cells of h, 5^d stencil: 58 % of the candidates in 3D, but 25 row ranges
 // instead of 9 and a table 8 times larger), which won only 8 % on the 2-core CPU.
-// HYDROSPH_CELLS_PER_SUPPORT=1|2 overrides (benchmarks).
+// HYDROSPH_CELLS_PER_SUPPORT=1|2|2x overrides (benchmarks); 2x = cells of h along x and
+// of 2h across: still 9 row ranges per particle in 3D (3 in 2D), each 5 cells of h long, so
+// the candidates drop to 5/6 (not yet measured on a GPU).
 struct CellsPerSupport {
   int x = 1, yz = 1;
 };
