@@ -118,9 +118,15 @@ int main(int argc, char** argv) {
       const std::string how = !d.present() ? "slabs of cell layers balanced by particle count"
                                            : "the case's cell-to-rank map (/decomposition" +
                                                  (d.method.empty() ? "" : ", method '" + d.method + "'") + ")";
-      if (ranks > 1)
+      if (ranks > 1) {
         std::fprintf(stderr, "hydrosph-solve: %d ranks, %s; halo transport %s\n", ranks, how.c_str(),
                      comm->transport().c_str());
+        std::fprintf(stderr, "hydrosph-solve: %s\n",
+                     overlap_transfers()
+                         ? "transfers overlap computation: interior forces while the predicted halo state "
+                           "travels (HYDROSPH_MPI_OVERLAP=0 turns it off)"
+                         : "transfers do not overlap computation (HYDROSPH_MPI_OVERLAP=0)");
+      }
       else if (d.present())
         std::fprintf(stderr, "hydrosph-solve: one rank: the case's /decomposition (made for %d ranks) is not used\n",
                      d.ranks);

@@ -3,9 +3,11 @@ default or the case's /decomposition; halo exchange, migration): the same case o
 and 4 ranks (`mpirun --oversubscribe`, CPU backend, one thread per rank), with slabs and
 with maps slabs cannot express (checkerboards whose ranks touch at corners, an L-shaped
 split at the solver's own cell resolution), inlets and outlets across ranks, restart on
-the same rank count, a map for another rank count refused, and a killed rank ending the
-job. Under mpirun each rank writes its frames to its own results.rankNNNN.h5 (results
-schema 2); the frames are read through hydrosph.postprocess, which joins them."""
+the same rank count, a map for another rank count refused, a killed rank ending the
+job, and the overlap of transfers with the force evaluation (HYDROSPH_MPI_OVERLAP, on by
+default) bit-identical to the run without it. Under mpirun each rank writes its frames to
+its own results.rankNNNN.h5 (results schema 2); the frames are read through
+hydrosph.postprocess, which joins them."""
 
 import os
 import shutil
@@ -43,13 +45,13 @@ def mpi_solver(solver):
     return solver
 
 
-def run(case, out, ranks, *args, timeout=600):
+def run(case, out, ranks, *args, timeout=600, env=None, quiet=True):
     cmd = [
         str(solver_path()),
         str(case),
         "-o",
         str(out),
-        "--quiet",
+        *(["--quiet"] if quiet else []),
         "--threads",
         "1",
         "--backend",
@@ -58,7 +60,9 @@ def run(case, out, ranks, *args, timeout=600):
     ]
     if ranks > 1:
         cmd = [MPIRUN, "--oversubscribe", "-np", str(ranks), *cmd]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=ENV)
+    return subprocess.run(
+        cmd, capture_output=True, text=True, timeout=timeout, env=dict(ENV, **(env or {}))
+    )
 
 
 def final(path):
@@ -93,8 +97,8 @@ def dam_break_runs(mpi_solver, tmp_path_factory):
         p["name"] = np.array(["P1"], dtype=h5py.string_dtype())
         p["position"] = np.array([[0.2, 0.0, 0.02]])
     out = {"case": case, "dir": d}
-    for n in (1, 2, 4):
-        r = run(case, d / f"r{n}" / "results.h5", n)
+    for n in (1, 2, 4):  # transfers overlapping the force evaluation (the default)
+        r = run(case, d / f"r{n}" / "results.h5", n, env={"HYDROSPH_MPI_OVERLAP": "1"})
         assert r.returncode == 0, (n, r.stderr)
         out[n] = final(d / f"r{n}" / "results.h5")
     return out
@@ -156,6 +160,64 @@ def assert_same_as_one_rank(a, b):
     scale = {"points/velocity": np.sqrt(9.81 * 2 * 0.146), "gauges/level": dp}
     for k, v in a["probes"].items():
         np.testing.assert_allclose(b["probes"][k], v, rtol=0, atol=1e-4 * scale[k], err_msg=k)
+
+
+def assert_bit_identical(path_a, path_b):
+    """Every dataset of /frames, /probes and /diagnostics equal bit for bit (the wall time
+    aside), frame by frame; returns the number of frames."""
+    with h5py.File(path_a) as a, h5py.File(path_b) as b:
+        assert sorted(a["frames"]) == sorted(b["frames"])
+        names = []
+        a.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+        names = [n for n in names if n.split("/")[0] in ("frames", "probes", "diagnostics")]
+        assert any(n.startswith("probes/") for n in names)
+        for n in names:
+            if n == "diagnostics/wall_time":
+                continue
+            x, y = a[n][()], b[n][()]
+            assert x.dtype == y.dtype and x.shape == y.shape, n
+            np.testing.assert_array_equal(x, y, err_msg=n)
+        return len(a["frames"])
+
+
+@pytest.mark.parametrize("ranks", [2, 4])
+def test_overlap_is_bit_identical(dam_break_runs, tmp_path, ranks):
+    """HYDROSPH_MPI_OVERLAP=0 (the predicted halo state exchanged, then one force launch
+    over all rows) against the default (the interior rows' forces evaluated while it
+    travels, then the border rows'): each row's sum is the same, only the launch order
+    differs, so the 41 frames, probes and diagnostics of the dam break to t = 0.4 s are
+    bit-identical; the log names the mode."""
+    out = tmp_path / "results.h5"
+    r = run(dam_break_runs["case"], out, ranks, env={"HYDROSPH_MPI_OVERLAP": "0"}, quiet=False)
+    assert r.returncode == 0, r.stderr
+    assert "transfers do not overlap computation (HYDROSPH_MPI_OVERLAP=0)" in r.stderr, r.stderr
+    on = dam_break_runs["dir"] / f"r{ranks}" / "results.h5"
+    assert assert_bit_identical(on, out) == 41
+
+
+def test_overlap_with_two_level_border_is_bit_identical(mpi_solver, tmp_path):
+    """Laminar + SPS viscosity with the no-slip wall velocity: a force sum reads the SPS
+    stress and wall velocity of its neighbours, themselves neighbour sums, so the halo is
+    two cells and the overlapped evaluation splits those passes (border = a foreign cell
+    within one cell) apart from the force sums (within two). A dam break on 4 ranks,
+    overlap on and off: bit-identical; the log names the mode."""
+    case = tmp_path / "case.h5"
+    dam_break_2d(
+        case, dp=0.146 / 12, t_end=0.1, viscosity="laminar_sps", nu=1e-6, wall_velocity="adami2012"
+    )
+    with h5py.File(case, "a") as f:
+        p = f.create_group("probes/points")
+        p["name"] = np.array(["P1"], dtype=h5py.string_dtype())
+        p["position"] = np.array([[0.2, 0.0, 0.02]])
+    outs = []
+    for ov in ("1", "0"):
+        out = tmp_path / f"ov{ov}" / "results.h5"
+        r = run(case, out, 4, env={"HYDROSPH_MPI_OVERLAP": ov}, quiet=False)
+        assert r.returncode == 0, r.stderr
+        said = "transfers overlap computation" if ov == "1" else "transfers do not overlap"
+        assert said in r.stderr, r.stderr
+        outs.append(out)
+    assert assert_bit_identical(*outs) == 11
 
 
 def frames_until(path, t_max):

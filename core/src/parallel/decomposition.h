@@ -133,12 +133,10 @@ inline std::vector<uint8_t> map_owners(const CaseDecomposition& d, const CellGri
   return owner;
 }
 
-// needed_by[c]: the ranks other than c's owner that own a cell within `halo` cells of c.
-// The box neighbourhood is separable: a dilation of the owner bits along x, then y, then z.
-inline Decomposition make_decomposition(std::vector<uint8_t> owner, const CellGrid& g, int ranks, int halo) {
-  Decomposition d;
-  d.ranks = ranks;
-  d.halo = halo;
+// Per cell: the bit mask of the owners of the cells within `radius` cells of it
+// (Chebyshev distance, wrapping along periodic axes). The box neighbourhood is separable:
+// a dilation of the owner bits along x, then y, then z.
+inline std::vector<uint64_t> owners_within(const std::vector<uint8_t>& owner, const CellGrid& g, int radius) {
   std::vector<uint64_t> m(g.ncells), t(g.ncells);
   for (uint32_t c = 0; c < g.ncells; ++c) m[c] = uint64_t(1) << owner[c];
   for (int a = 0; a < 3; ++a) {
@@ -147,7 +145,7 @@ inline Decomposition make_decomposition(std::vector<uint8_t> owner, const CellGr
       int k[3];
       g.coords(c, k[0], k[1], k[2]);
       uint64_t acc = 0;
-      for (int o = -halo; o <= halo; ++o) {
+      for (int o = -radius; o <= radius; ++o) {
         int j[3] = {k[0], k[1], k[2]};
         j[a] += o;
         if (g.periodic[a]) {
@@ -161,10 +159,37 @@ inline Decomposition make_decomposition(std::vector<uint8_t> owner, const CellGr
     }
     m.swap(t);
   }
+  return m;
+}
+
+// needed_by[c]: the ranks other than c's owner that own a cell within `halo` cells of c.
+inline Decomposition make_decomposition(std::vector<uint8_t> owner, const CellGrid& g, int ranks, int halo) {
+  Decomposition d;
+  d.ranks = ranks;
+  d.halo = halo;
+  std::vector<uint64_t> m = owners_within(owner, g, halo);
   for (uint32_t c = 0; c < g.ncells; ++c) m[c] &= ~(uint64_t(1) << owner[c]);
   d.owner = std::move(owner);
   d.needed_by = std::move(m);
   return d;
+}
+
+// Border cells, for the overlap of the predicted-state exchange with the force
+// evaluation: bit kBorderReach of cell c is set when a cell of another rank lies within
+// `reach` cells of c (a neighbour sum of a particle of c reads halo rows), bit
+// kBorderHalo when one lies within `halo` cells (the force sum of a particle of c reads,
+// through the SPS stress or the no-slip wall velocity of a neighbour, a neighbour sum that
+// reads halo rows; halo = 2 reach then, else halo = reach and the bits agree).
+constexpr uint8_t kBorderReach = 1, kBorderHalo = 2;
+inline std::vector<uint8_t> border_cells(const Decomposition& d, const CellGrid& g, int reach) {
+  std::vector<uint8_t> b(g.ncells, 0);
+  std::vector<uint64_t> m = owners_within(d.owner, g, reach);
+  for (uint32_t c = 0; c < g.ncells; ++c)
+    if (m[c] & ~(uint64_t(1) << d.owner[c])) b[c] |= kBorderReach;
+  if (d.halo != reach) m = owners_within(d.owner, g, d.halo);
+  for (uint32_t c = 0; c < g.ncells; ++c)
+    if (m[c] & ~(uint64_t(1) << d.owner[c])) b[c] |= kBorderHalo;
+  return b;
 }
 
 // What crosses between ranks: a particle's full state (migration, halo rows of state n) and
@@ -322,6 +347,43 @@ struct UnpackPredicted {
     velrho[j] = in[k].velrho;
     poscell[j] = in[k].poscell;
   }
+};
+
+// flag[i] = 1 for an owned row of a cell without the border bit `bit` (border_cells):
+// its sum reads no halo row, so it can be evaluated before the halo rows' state arrives.
+// Halo rows and border rows get 0.
+struct InteriorRow {
+  const float4v* poscell;
+  const uint8_t* halo;
+  const uint8_t* cell_border;
+  uint32_t* flag;
+  uint32_t ncells;
+  uint8_t bit;
+  HYDROSPH_HD void operator()(uint32_t i) const {
+    const uint32_t c = float_as_uint(poscell[i].w);
+    flag[i] = !halo[i] && c < ncells && !(cell_border[c] & bit) ? 1u : 0u;
+  }
+};
+
+// A stable partition of the rows by flag after its exclusive prefix sum `slot`: the
+// flagged rows first (out[slot[i]] = i), then the others (out[*first + i - slot[i]] = i),
+// each part in row order, so a launch over a part reads memory in cell order. *first is
+// the flagged count (the scan's total, a device word).
+struct PartitionRows {
+  const uint32_t* flag;
+  const uint32_t* slot;
+  const uint32_t* first;
+  uint32_t* out;
+  HYDROSPH_HD void operator()(uint32_t i) const { out[flag[i] ? slot[i] : *first + i - slot[i]] = i; }
+};
+
+// Launches a per-row functor over a list of rows: item k is row list[k]. Each row's
+// computation is the functor's own, so a sum is the same whichever launch evaluates it.
+template <class F>
+struct OverRows {
+  F f;
+  const uint32_t* list;
+  HYDROSPH_HD void operator()(uint32_t k) const { f(list[k]); }
 };
 
 // Excludes halo rows from a per-particle sum (their owners count them).

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <stdexcept>
+#include <utility>
 
 #include "hydrosph/comm.h"
 
@@ -19,6 +20,23 @@ namespace {
 void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("MPI error in ") + what);
 }
+
+// Requests and buffers of an exchange in flight.
+struct Pending final : PendingExchange {
+  std::vector<std::vector<char>> out, in;
+  std::vector<MPI_Request> req;  // the receives first, then the sends
+  std::vector<size_t> recv_of;   // per receive request: its neighbour
+  size_t receives = 0;
+  ~Pending() override {
+    // Never finished: an exception is unwinding the step and the job is ending (every
+    // rank exits or MPI_Abort ends it). MPI may still read and write these buffers, so
+    // they are left to it instead of being freed under it.
+    if (!req.empty()) {
+      (void)new std::vector<std::vector<char>>(std::move(out));
+      (void)new std::vector<std::vector<char>>(std::move(in));
+    }
+  }
+};
 
 class MpiComm final : public Comm {
  public:
@@ -64,15 +82,10 @@ class MpiComm final : public Comm {
     check(MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD), "broadcast");
     return v;
   }
-  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks,
-                                          const std::vector<std::vector<char>>& out) override {
+  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks, std::vector<std::vector<char>> out) override {
     const size_t k = ranks.size();
     std::vector<uint64_t> size_out(k), size_in(k, 0);
     std::vector<MPI_Request> req;
-    auto wait = [&](const char* what) {
-      if (!req.empty()) check(MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE), what);
-      req.clear();
-    };
     for (size_t q = 0; q < k; ++q) {
       size_out[q] = out[q].size();
       req.emplace_back();
@@ -80,28 +93,52 @@ class MpiComm final : public Comm {
       req.emplace_back();
       check(MPI_Isend(&size_out[q], 1, MPI_UINT64_T, ranks[q], 4, MPI_COMM_WORLD, &req.back()), "size exchange");
     }
-    wait("size exchange");
-    std::vector<std::vector<char>> in(k);
+    if (!req.empty()) check(MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE), "size exchange");
+    return exchange_finish(exchange_start(ranks, std::move(out), std::vector<size_t>(size_in.begin(), size_in.end())));
+  }
+  std::unique_ptr<PendingExchange> exchange_start(const std::vector<int>& ranks, std::vector<std::vector<char>> out,
+                                                  const std::vector<size_t>& in_bytes) override {
+    const size_t k = ranks.size();
+    auto p = std::make_unique<Pending>();
+    p->out = std::move(out);
+    p->in.resize(k);
     // MPI counts are int: large halos go in chunks of 1 GiB (messages of one pair and tag
-    // arrive in the order they were posted)
+    // arrive in the order they were posted, and both sides cut the same sizes alike)
     const size_t chunk = size_t(1) << 30;
     for (size_t q = 0; q < k; ++q) {
-      in[q].resize(size_in[q]);
-      for (size_t off = 0; off < in[q].size(); off += chunk) {
-        req.emplace_back();
-        check(MPI_Irecv(in[q].data() + off, int(std::min(chunk, in[q].size() - off)), MPI_BYTE, ranks[q], 5,
-                        MPI_COMM_WORLD, &req.back()),
-              "halo exchange");
-      }
-      for (size_t off = 0; off < out[q].size(); off += chunk) {
-        req.emplace_back();
-        check(MPI_Isend(out[q].data() + off, int(std::min(chunk, out[q].size() - off)), MPI_BYTE, ranks[q], 5,
-                        MPI_COMM_WORLD, &req.back()),
+      p->in[q].resize(in_bytes[q]);
+      for (size_t off = 0; off < p->in[q].size(); off += chunk) {
+        p->req.emplace_back();
+        p->recv_of.push_back(q);
+        check(MPI_Irecv(p->in[q].data() + off, int(std::min(chunk, p->in[q].size() - off)), MPI_BYTE, ranks[q], 5,
+                        MPI_COMM_WORLD, &p->req.back()),
               "halo exchange");
       }
     }
-    wait("halo exchange");
-    return in;
+    p->receives = p->req.size();
+    for (size_t q = 0; q < k; ++q)
+      for (size_t off = 0; off < p->out[q].size(); off += chunk) {
+        p->req.emplace_back();
+        check(MPI_Isend(p->out[q].data() + off, int(std::min(chunk, p->out[q].size() - off)), MPI_BYTE, ranks[q], 5,
+                        MPI_COMM_WORLD, &p->req.back()),
+              "halo exchange");
+      }
+    return p;
+  }
+  std::vector<std::vector<char>> exchange_finish(std::unique_ptr<PendingExchange> pe) override {
+    Pending& p = static_cast<Pending&>(*pe);
+    std::vector<MPI_Status> st(p.req.size());
+    if (!p.req.empty()) check(MPI_Waitall(int(p.req.size()), p.req.data(), st.data()), "halo exchange");
+    p.req.clear();
+    // what actually arrived (a sender short of the announced size leaves the tail unused)
+    std::vector<size_t> got(p.in.size(), 0);
+    for (size_t r = 0; r < p.receives; ++r) {
+      int n = 0;
+      check(MPI_Get_count(&st[r], MPI_BYTE, &n), "halo exchange count");
+      got[p.recv_of[r]] += size_t(n);
+    }
+    for (size_t q = 0; q < p.in.size(); ++q) p.in[q].resize(got[q]);
+    return std::move(p.in);
   }
   std::vector<char> gather(const void* data, size_t bytes) override {
     long long n = (long long)bytes;

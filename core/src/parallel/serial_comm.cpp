@@ -8,6 +8,10 @@ namespace hydrosph {
 
 namespace {
 
+struct SerialPending final : PendingExchange {
+  size_t k = 0;
+};
+
 class SerialComm final : public Comm {
  public:
   int rank() const override { return 0; }
@@ -19,9 +23,17 @@ class SerialComm final : public Comm {
   unsigned bit_or(unsigned v) override { return v; }
   long long exclusive_sum(long long) override { return 0; }
   int broadcast(int v) override { return v; }
-  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks,
-                                          const std::vector<std::vector<char>>&) override {
+  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks, std::vector<std::vector<char>>) override {
     return std::vector<std::vector<char>>(ranks.size());  // a lone rank has no neighbours
+  }
+  std::unique_ptr<PendingExchange> exchange_start(const std::vector<int>& ranks, std::vector<std::vector<char>>,
+                                                  const std::vector<size_t>&) override {
+    auto p = std::make_unique<SerialPending>();
+    p->k = ranks.size();
+    return p;
+  }
+  std::vector<std::vector<char>> exchange_finish(std::unique_ptr<PendingExchange> p) override {
+    return std::vector<std::vector<char>>(static_cast<SerialPending&>(*p).k);
   }
   std::vector<char> gather(const void* data, size_t bytes) override {
     std::vector<char> v(bytes);
@@ -35,5 +47,10 @@ class SerialComm final : public Comm {
 }  // namespace
 
 std::unique_ptr<Comm> make_serial_comm() { return std::make_unique<SerialComm>(); }
+
+bool overlap_transfers() {
+  const char* v = std::getenv("HYDROSPH_MPI_OVERLAP");
+  return !(v && std::strcmp(v, "0") == 0);
+}
 
 }  // namespace hydrosph

@@ -15,7 +15,9 @@
 // stale halo rows and particles whose cell belongs to another rank are marked deleted,
 // migrants and fresh halo rows appended, one sort by cell (compacting); after the
 // predictor the halo rows get their owners' predicted state; dt, error flags, probes and
-// counts are reduced over the ranks. Halo data travel through host buffers.
+// counts are reduced over the ranks. Halo data travel through host buffers; the predicted
+// state travels while the interior rows' forces are evaluated (HYDROSPH_MPI_OVERLAP=0:
+// exchanged first, as the state at the start of a step always is).
 #pragma once
 
 #include <algorithm>
@@ -90,6 +92,9 @@ class SolverImpl final : public Solver {
     if (!o.comm) own_comm_ = make_serial_comm();
     comm_ = o.comm ? o.comm : own_comm_.get();
     multi_ = comm_->size() > 1;
+    // decided together: the two modes exchange differently (sizes first or known), so a
+    // rank whose environment turns the overlap off turns it off on every rank
+    overlap_ = multi_ && !comm_->bit_or(overlap_transfers() ? 0u : 1u);
     if (multi_) {
       decomp_ = decompose(c);
       neighbours_ = decomp_.neighbours(comm_->rank());
@@ -100,7 +105,7 @@ class SolverImpl final : public Solver {
     if (multi_) {  // a rank allocates for its own capacity, the whole cell table and the map
       const size_t table = (size_t(grid_.ncells) + 1) * sizeof(uint32_t);
       need = table + size_t(double(need - std::min(need, table)) * double(cap_) / double(derived_capacity(c))) +
-             size_t(grid_.ncells) * (sizeof(uint8_t) + sizeof(uint64_t));
+             size_t(grid_.ncells) * (sizeof(uint8_t) + sizeof(uint64_t) + (overlap_ ? sizeof(uint8_t) : 0));
     }
     size_t avail = B::free_memory();
     // HYDROSPH_MEMORY_LIMIT_MB caps what the solver may take (a GPU shared with others, and
@@ -238,8 +243,12 @@ class SolverImpl final : public Solver {
                  poscell_.data(), ace_.data(), kind_.data(), flag_.data(), dt,
                  float(cfg_.rho0), multi_ ? halo_.data() : nullptr};
     B::for_each(n_, Predictor{sa, grid_, cfg_.integrator == IntegratorType::predictor_corrector});
-    if (multi_) exchange_predicted();
-    forces(velrho_b());
+    if (overlap_) {
+      forces_overlapping_predicted_exchange();
+    } else {
+      if (multi_) exchange_predicted();
+      forces(velrho_b());
+    }
     const double dt_2star = cfg_.integrator == IntegratorType::predictor_corrector ? time_step() : 0;
     // x_n for the crossing tests of the open boundaries and sections
     if (open_) B::copy(pos_old_.data(), pos_a_.data(), size_t(n_) * sizeof(double3v));
@@ -356,6 +365,11 @@ class SolverImpl final : public Solver {
       cell_owner_.upload(decomp_.owner.data(), grid_.ncells);
       needed_by_.allocate(grid_.ncells, tally_);
       needed_by_.upload(decomp_.needed_by.data(), grid_.ncells);
+      if (overlap_) {  // which cells' sums read halo rows (the overlapped exchange)
+        const std::vector<uint8_t> b = border_cells(decomp_, grid_, grid_.reach);
+        cell_border_.allocate(grid_.ncells, tally_);
+        cell_border_.upload(b.data(), grid_.ncells);
+      }
       std::vector<uint64_t>().swap(decomp_.needed_by);  // the host keeps the owners only
       for (size_t q = 0; q < neighbours_.size(); ++q) send_idx_.push_back(std::make_unique<DeviceArray<B, uint32_t>>());
       n_send_.assign(neighbours_.size(), 0);
@@ -437,20 +451,36 @@ class SolverImpl final : public Solver {
     }
   }
 
-  void forces(const float4v* velrho) {
+  // The rows of one launch: all n_ rows (list null), or `count` rows listed in `list`.
+  struct Rows {
+    const uint32_t* list = nullptr;
+    uint32_t count = 0;
+  };
+
+  template <class F>
+  void launch(const Rows& r, const F& f) {
+    if (!r.list)
+      B::for_each(n_, f);
+    else if (r.count)
+      B::for_each(r.count, OverRows<F>{f, r.list});
+  }
+
+  void forces(const float4v* velrho) { forces(velrho, Rows{}, Rows{}); }
+
+  // One force evaluation, or a part of one: the no-slip wall velocity and SPS stress
+  // passes over `pre`, the force sums over `rows` (the overlapped exchange splits both).
+  void forces(const float4v* velrho, const Rows& pre, const Rows& rows) {
     if (no_slip_) {
       dispatch_kernel_only(cfg_, [&](auto kern) {
-        B::for_each(n_, NoSlipGhostVelocity<decltype(kern)>{poscell_.data(), velrho, kind_.data(),
-                                                            cell_start_.data(), ghost_.data(), grid_,
-                                                            kern, phys_.support2});
+        launch(pre, NoSlipGhostVelocity<decltype(kern)>{poscell_.data(), velrho, kind_.data(), cell_start_.data(),
+                                                        ghost_.data(), grid_, kern, phys_.support2});
       });
     }
     if (sps_) {
       // SPS stresses of this state, before the forces that take their divergence
       dispatch_kernel_only(cfg_, [&](auto kern) {
-        B::for_each(n_, SpsStress<decltype(kern)>{poscell_.data(), velrho, mass_.data(), kind_.data(),
-                                                  cell_start_.data(), tau_.data(), grid_, kern,
-                                                  phys_.support2, phys_.sps});
+        launch(pre, SpsStress<decltype(kern)>{poscell_.data(), velrho, mass_.data(), kind_.data(), cell_start_.data(),
+                                              tau_.data(), grid_, kern, phys_.support2, phys_.sps});
       });
     }
     ForcesArgs fa{poscell_.data(), velrho, mass_.data(), kind_.data(), cell_start_.data(),
@@ -461,7 +491,7 @@ class SolverImpl final : public Solver {
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
       using K = typename M::Kernel;
-      B::for_each(n_, ForcesEvaluator<M::D, K, M::Visc, M::Diff>{fa, grid_, phys_, K(cfg_.h)});
+      launch(rows, ForcesEvaluator<M::D, K, M::Visc, M::Diff>{fa, grid_, phys_, K(cfg_.h)});
     });
   }
 
@@ -732,14 +762,15 @@ class SolverImpl final : public Solver {
       if (m) B::for_each(m, MarkDead{sel_idx_.data(), nullptr, poscell_.data(), grid_.ncells});
       deleted_pending_ += m;
     }
-    bool fits = append_records(comm_->exchange(neighbours_, out), false);
+    bool fits = append_records(comm_->exchange(neighbours_, std::move(out)), false);
+    out.assign(k, {});
     // halo: the rows of my cells that each neighbour needs; theirs to me
     for (size_t q = 0; q < k; ++q) {
       n_send_[q] = select_for(neighbours_[q], true, *send_idx_[q]);
       pack_records(*send_idx_[q], n_send_[q], out[q]);
     }
     halo_first_ = n_;
-    const std::vector<std::vector<char>> in = comm_->exchange(neighbours_, out);
+    const std::vector<std::vector<char>> in = comm_->exchange(neighbours_, std::move(out));
     fits = fits && append_records(in, true);
     n_halo_ = 0;
     for (size_t q = 0; q < k; ++q) n_halo_ += fits ? n_from_[q] : 0;
@@ -772,7 +803,11 @@ class SolverImpl final : public Solver {
 
   // After the predictor: the halo rows get their owners' predicted state (in the order
   // they were appended: neighbour by neighbour).
-  void exchange_predicted() {
+  void exchange_predicted() { unpack_predicted(comm_->exchange(neighbours_, pack_predicted())); }
+
+  // The predicted records of the rows each neighbour holds as halo rows, packed on the
+  // device and copied into host buffers.
+  std::vector<std::vector<char>> pack_predicted() {
     const size_t k = neighbours_.size();
     std::vector<std::vector<char>> out(k);
     for (size_t q = 0; q < k; ++q) {
@@ -783,9 +818,12 @@ class SolverImpl final : public Solver {
       B::for_each(n, PackPredicted{send_idx_[q]->data(), poscell_.data(), velrho_b(), pred_dev_.data()});
       B::to_host(out[q].data(), pred_dev_.data(), out[q].size());
     }
-    const std::vector<std::vector<char>> in = comm_->exchange(neighbours_, out);
+    return out;
+  }
+
+  void unpack_predicted(const std::vector<std::vector<char>>& in) {
     uint32_t offset = 0;
-    for (size_t q = 0; q < k; ++q) {
+    for (size_t q = 0; q < in.size(); ++q) {
       const uint32_t m = uint32_t(in[q].size() / sizeof(PredictedRecord));
       if (m != n_from_[q])
         throw std::runtime_error("mpi: halo exchange out of step (" + std::to_string(m) + " predicted records for " +
@@ -829,6 +867,46 @@ class SolverImpl final : public Solver {
     s.group.resize(k);
     s.id.resize(k);
     s.rank.assign(k, comm_->rank());
+  }
+
+  // The second force evaluation of a step with the predicted-state exchange in flight:
+  // the records go out, the interior rows (whose sums read no halo row) are evaluated
+  // while they travel (on the GPU the launches return at once, so the kernels run while
+  // the host waits on MPI), then the halo rows take their owners' state and the border
+  // rows and the halo rows (zero acceleration) are evaluated. Every row's sum is the
+  // same as in one launch over all rows: only the order of the launches differs.
+  void forces_overlapping_predicted_exchange() {
+    split_rows();
+    std::vector<size_t> in_bytes(neighbours_.size());
+    for (size_t q = 0; q < in_bytes.size(); ++q) in_bytes[q] = size_t(n_from_[q]) * sizeof(PredictedRecord);
+    std::unique_ptr<PendingExchange> pending = comm_->exchange_start(neighbours_, pack_predicted(), in_bytes);
+    forces(velrho_b(), pre_rows_[0], force_rows_[0]);
+    unpack_predicted(comm_->exchange_finish(std::move(pending)));
+    forces(velrho_b(), pre_rows_[1], force_rows_[1]);
+  }
+
+  // The rows split into interior (part 0) and the rest (part 1: border rows and halo
+  // rows), in row order within each part: for the force sums by the kBorderHalo bit of
+  // their cells, into perm_; for the no-slip and SPS passes (a row's own neighbour sum)
+  // by the kBorderReach bit, into keys_. Both are spares between the sort's end and the
+  // next sort (exchange_map has read perm_); keys_alt_ and perm_alt_ hold the flags and
+  // their prefix sum. One copy (4 or 8 bytes) reads the counts.
+  void split_rows() {
+    const bool pre = no_slip_ || sps_;
+    ensure(flag_scratch_, 2);
+    for (int b = 0; b < (pre ? 2 : 1); ++b) {
+      uint32_t* out = b == 0 ? perm_.data() : keys_.data();
+      B::for_each(n_, InteriorRow{poscell_.data(), halo_.data(), cell_border_.data(), keys_alt_.data(), grid_.ncells,
+                                  b == 0 ? kBorderHalo : kBorderReach});
+      B::exclusive_scan(keys_alt_.data(), perm_alt_.data(), n_, flag_scratch_.data() + b, ws_);
+      B::for_each(n_, PartitionRows{keys_alt_.data(), perm_alt_.data(), flag_scratch_.data() + b, out});
+    }
+    uint32_t inner[2] = {0, 0};
+    flag_scratch_.download(inner, pre ? 2 : 1);
+    force_rows_[0] = Rows{perm_.data(), inner[0]};
+    force_rows_[1] = Rows{perm_.data() + inner[0], n_ - inner[0]};
+    pre_rows_[0] = Rows{keys_.data(), inner[1]};
+    pre_rows_[1] = Rows{keys_.data() + inner[1], n_ - inner[1]};
   }
 
   // Every rank's owned rows to rank 0, each with its rank (so that a restart on the same
@@ -897,12 +975,15 @@ class SolverImpl final : public Solver {
   std::unique_ptr<Comm> own_comm_;
   Comm* comm_ = nullptr;
   bool multi_ = false;
+  bool overlap_ = false;  // the predicted-state exchange overlaps the force evaluation
   Decomposition decomp_;
   std::vector<int> neighbours_;  // ranks sharing halo cells with this one, ascending
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
   std::vector<uint32_t> n_send_, n_from_;  // halo rows sent to / received from each neighbour
   size_t over_capacity_ = 0;               // rows a failed append would have needed
   DeviceArray<B, uint8_t> halo_, halo_spare_, cell_owner_;
+  DeviceArray<B, uint8_t> cell_border_;  // border_cells bits, overlap only
+  Rows force_rows_[2], pre_rows_[2];     // interior, then border + halo rows (split_rows)
   DeviceArray<B, uint64_t> needed_by_;
   DeviceArray<B, float4v> normal_by_id_;                             // no_tangential only
   std::vector<std::unique_ptr<DeviceArray<B, uint32_t>>> send_idx_;  // halo rows sent, per neighbour
