@@ -15,6 +15,7 @@ import signal
 import subprocess
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -162,14 +163,30 @@ def assert_same_as_one_rank(a, b):
         np.testing.assert_allclose(b["probes"][k], v, rtol=0, atol=1e-4 * scale[k], err_msg=k)
 
 
+def _datasets(f):
+    names = []
+    f.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+    return names
+
+
 def assert_bit_identical(path_a, path_b):
     """Every dataset of /frames, /probes and /diagnostics equal bit for bit (the wall time
-    aside), frame by frame; returns the number of frames."""
+    aside), frame by frame, and so every dataset of the rank files holding the frames'
+    particles under mpirun (results schema 2); returns the number of frames."""
     with h5py.File(path_a) as a, h5py.File(path_b) as b:
+        rank_files = [n.decode() if isinstance(n, bytes) else str(n) for n in a["rank_files"][()]]
+        assert rank_files, "a run under mpirun writes rank files"
+        for name in rank_files:
+            with (
+                h5py.File(Path(path_a).parent / name) as ra,
+                h5py.File(Path(path_b).parent / name) as rb,
+            ):
+                names = _datasets(ra)
+                assert any(n.endswith("/position") for n in names), name
+                for n in names:
+                    np.testing.assert_array_equal(ra[n][()], rb[n][()], err_msg=f"{name}:{n}")
         assert sorted(a["frames"]) == sorted(b["frames"])
-        names = []
-        a.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
-        names = [n for n in names if n.split("/")[0] in ("frames", "probes", "diagnostics")]
+        names = [n for n in _datasets(a) if n.split("/")[0] in ("frames", "probes", "diagnostics")]
         assert any(n.startswith("probes/") for n in names)
         for n in names:
             if n == "diagnostics/wall_time":
