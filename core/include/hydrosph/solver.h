@@ -21,6 +21,16 @@ struct HostState {
   std::vector<int32_t> id;       // N: row in case.h5
   std::vector<int32_t> rank;     // N: owning MPI rank (empty in a one-rank run)
   size_t size() const { return density.size(); }
+  // N rows of every per-particle field but rank (set only under MPI).
+  void resize(size_t n) {
+    position.resize(3 * n);
+    velocity.resize(3 * n);
+    density.resize(n);
+    mass.resize(n);
+    kind.resize(n);
+    group.resize(n);
+    id.resize(n);
+  }
 };
 
 // One probe/diagnostic sample, taken at the start of a step (state at time t_n, with the

@@ -562,13 +562,7 @@ CheckpointData read_checkpoint(const std::string& path, const Case& c) {
       throw InputError(w + "cannot read dataset " + name);
   };
   HostState& s = d.state;
-  s.position.resize(3 * n);
-  s.velocity.resize(3 * n);
-  s.density.resize(n);
-  s.mass.resize(n);
-  s.kind.resize(n);
-  s.group.resize(n);
-  s.id.resize(n);
+  s.resize(n);
   rd("position", H5T_NATIVE_DOUBLE, s.position.data());
   rd("velocity", H5T_NATIVE_FLOAT, s.velocity.data());
   rd("density", H5T_NATIVE_FLOAT, s.density.data());

@@ -293,13 +293,7 @@ class SolverImpl final : public Solver {
     std::vector<float4v> vr(n_);
     pos_a_.download(pos.data(), n_);
     velrho_a_.download(vr.data(), n_);
-    s.position.resize(3 * size_t(n_));
-    s.velocity.resize(3 * size_t(n_));
-    s.density.resize(n_);
-    s.mass.resize(n_);
-    s.kind.resize(n_);
-    s.group.resize(n_);
-    s.id.resize(n_);
+    s.resize(n_);
     for (uint32_t i = 0; i < n_; ++i) {
       s.position[3 * i] = pos[i].x;
       s.position[3 * i + 1] = pos[i].y;
@@ -859,13 +853,7 @@ class SolverImpl final : public Solver {
       }
       ++k;
     }
-    s.position.resize(3 * k);
-    s.velocity.resize(3 * k);
-    s.density.resize(k);
-    s.mass.resize(k);
-    s.kind.resize(k);
-    s.group.resize(k);
-    s.id.resize(k);
+    s.resize(k);
     s.rank.assign(k, comm_->rank());
   }
 
