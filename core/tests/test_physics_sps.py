@@ -9,8 +9,8 @@ from cases import poiseuille_2d
 
 def test_sps_poiseuille_laminar_limit(solver, tmp_path):
     """At Re = u_max d / nu = 0.1 the eddy viscosity nu_t = (C_s dp)^2 |S| is ~1e-5 nu, so
-    laminar_sps must give the laminar Poiseuille profile: the same 2.5 % of u_max as
-    test_physics_poiseuille.py (its error budget: eta^2 regularisation, lattice sum, wall)."""
+    laminar_sps must give the laminar Poiseuille profile: the same 2 % of u_max as
+    test_physics_poiseuille.py (its error budget: lattice sum, wall); measured 0.87 %."""
     d, nu, u_max = 0.1, 0.01, 0.01
     case = tmp_path / "case.h5"
     cfg, gx = poiseuille_2d(
@@ -25,7 +25,7 @@ def test_sps_poiseuille_laminar_limit(solver, tmp_path):
         z = last["position"][:][kind == 0, 2]
         u = last["velocity"][:][kind == 0, 0]
     err = np.abs(u - gx / (2 * nu) * z * (d - z)).max() / u_max
-    assert err < 0.025, err
+    assert err < 0.02, err
 
 
 def _plug(tmp_path, name, viscosity, steps=10_000):
