@@ -5,6 +5,8 @@
 # against its base (bench/fishpass_channel_case.py; FISHCHAN_STEPS steps, default 1000,
 # cut at 175 s: bench-fishchan.json keeps each case as it finishes), e.g.
 #   bash bench/gpu_check.sh spheric2_1M 300 fishchan
+# mpi: after the benchmark, the MPI tests with the CUDA backend (ranks sharing the GPU) and
+# the decomposition overhead (bench/mpi_overhead.sh, 2 ranks, overlap on and off).
 # Logs go to $OUT (or build/gpu-logs). GoogleTest comes from .devbuild/googletest (a copy
 # of Debian's /usr/src/googletest, carried along) where the machine has none.
 set -uo pipefail
@@ -61,4 +63,13 @@ if [ "${3:-}" = "fishchan" ]; then
   timeout 175 python3 bench/run.py --solver build/cuda/hydrosph-solve --backend cuda \
     --cases 'fishchan_.*_1M' --compare --steps "${FISHCHAN_STEPS:-1000}" --work /tmp/hydrosph-bench \
     --json "$out/bench-fishchan.json" 2>&1 | tee "$out/bench-fishchan.txt"
+fi
+if [ "${3:-}" = "mpi" ]; then
+  echo "== MPI tests with the CUDA backend (ranks share the GPU)"
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  HYDROSPH_MPI_BACKEND=cuda HYDROSPH_SOLVER=$PWD/build/cuda/hydrosph-solve PYTHONDONTWRITEBYTECODE=1 \
+    python3 -m pytest -q -p no:cacheprovider core/tests/test_mpi.py 2>&1 | tee "$out/pytest-mpi.txt" | tail -4
+  echo "== decomposition overhead on one GPU, spheric2_1M, 200 steps"
+  bash bench/mpi_overhead.sh build/cuda/hydrosph-solve /tmp/hydrosph-bench/spheric2_1M.h5 200 2 2>&1 |
+    tee "$out/mpi-overhead.txt"
 fi
