@@ -1,4 +1,5 @@
-// Neighbour search against brute force, with and without periodic axes.
+// Neighbour search against brute force, with and without periodic axes, and the trimmed
+// stencil against the whole one.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -55,6 +56,9 @@ void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
   std::vector<uint32_t> start(g.ncells + 1);
   CpuBackend::for_each(n, CellStartFill{keys.data(), start.data(), uint32_t(n), g.ncells});
   const double s2 = 4 * c.h * c.h;
+  CellGrid untrimmed = g;
+  untrimmed.support = 1e18f;
+  size_t visited = 0, stencil = 0;
   for (int i = 0; i < n; ++i) {
     std::set<int> found;
     for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float rx, float ry, float rz) {
@@ -76,7 +80,27 @@ void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
       if (dx * dx + dy * dy + dz * dz < s2 * (1 - 1e-6)) brute.insert(j);
     }
     for (int j : brute) EXPECT_TRUE(found.count(j)) << "missed neighbour " << j << " of " << i;
+    // the trimmed stencil leaves out only candidates of the whole stencil that lie outside
+    // the support
+    std::set<int> trimmed, whole;
+    for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float, float, float) {
+      trimmed.insert(int(j));
+    });
+    for_each_neighbour(untrimmed, start.data(), spc.data(), spc[i], [&](uint32_t j, float, float, float) {
+      whole.insert(int(j));
+    });
+    for (int j : trimmed) EXPECT_TRUE(whole.count(j)) << j << " visited outside the stencil of " << i;
+    for (int j : whole) {
+      if (trimmed.count(j)) continue;
+      double dx = sx[i].x - sx[j].x, dy = sx[i].y - sx[j].y, dz = sx[i].z - sx[j].z;
+      if (periodic_x) dx -= 0.2 * std::round(dx / 0.2);
+      EXPECT_GE(dx * dx + dy * dy + dz * dz, s2) << "trimmed away neighbour " << j << " of " << i;
+    }
+    visited += trimmed.size();
+    stencil += whole.size();
   }
+  // the trimming leaves out a part of the stencil (a quarter in 3D with cells of 2h)
+  EXPECT_LT(visited, stencil);
 }
 
 }  // namespace

@@ -23,6 +23,10 @@ struct CellGrid {
   // stencil +-reach_x cells along x (one contiguous range per row) and +-reach_yz across;
   // reach = the larger, the width in cells of a halo that holds every neighbour.
   int reach = 1, reach_x = 1, reach_yz = 1;
+  // The widest radius a visitor asks for (the kernel support 2h; Lennard-Jones r0 and the
+  // probes are checked to stay within it): candidate cells farther than this from the
+  // point are not visited (neighbour_loop.h). The default visits the whole stencil.
+  float support = 1.0e18f;
   uint32_t ncells = 1;
 
   HYDROSPH_HD uint32_t index(int cx, int cy, int cz) const {

@@ -8,6 +8,14 @@
 // (as DualSPHysics does), j's own x cell read from its record. Periodic axes wrap the cell
 // index; the geometric offset stays the unwrapped one, so a pair across a periodic face
 // gets its true short separation.
+//
+// The stencil is trimmed to the point's support sphere (radius g.support): a row whose
+// (y, z) slab lies farther than the support from the point is skipped, and each row's x
+// range keeps only the cells that the sphere's chord through the slab reaches. In 3D with
+// cells of 2h this visits 165 h^3 instead of 216 h^3 (76 % of the candidates, 8.1 rows
+// instead of 9, a Monte Carlo over the point's place in its cell); every candidate left
+// out lies outside the support (its sorted cell does, as for the untrimmed stencil), so
+// the sums are unchanged.
 #pragma once
 
 #include "neighbours/cell_grid.h"
@@ -23,23 +31,36 @@ HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __
   int cx, cy, cz;
   g.coords(float_as_uint(p.w), cx, cy, cz);
   const int ylo = g.active[1] ? -R : 0, yhi = g.active[1] ? R : 0;
+  const float s2 = g.support * g.support, inv_csx = 1.f / g.cs[0];
   for (int dz = -R; dz <= R; ++dz) {
     int z = cz + dz;
     if (z < 0 || z >= g.n[2]) {
       if (!g.periodic[2] || g.n[2] < 2 * R + 1) continue;
       z = (z + g.n[2]) % g.n[2];
     }
+    // the point's distance along z to the slab of rows dz: [dz cs, (dz + 1) cs) in the
+    // frame of the point's cell
+    const float oz = float(dz) * g.cs[2];
+    const float ez = fmaxf(0.f, fmaxf(oz - p.z, p.z - oz - g.cs[2]));
     for (int dy = ylo; dy <= yhi; ++dy) {
       int y = cy + dy;
       if (y < 0 || y >= g.n[1]) {
         if (!g.periodic[1] || g.n[1] < 2 * R + 1) continue;
         y = (y + g.n[1]) % g.n[1];
       }
-      const float oy = float(dy) * g.cs[1], oz = float(dz) * g.cs[2];
+      const float oy = float(dy) * g.cs[1];
+      const float ey = fmaxf(0.f, fmaxf(oy - p.y, p.y - oy - g.cs[1]));
+      const float d2 = ey * ey + ez * ez;
+      if (d2 >= s2) continue;  // the whole row is outside the support
+      // the x cells (relative to the point's) that the chord of half-length ext reaches
+      const float ext = sqrtf(s2 - d2);
+      const int lo = int(fmaxf(float(-RX), floorf((p.x - ext) * inv_csx)));
+      const int hi = int(fminf(float(RX), floorf((p.x + ext) * inv_csx)));
       const uint32_t row = g.index(0, y, z);
       if (!g.periodic[0]) {
-        const int x0 = cx - RX > 0 ? cx - RX : 0;
-        const int x1 = cx + RX < g.n[0] ? cx + RX : g.n[0] - 1;
+        const int x0 = cx + lo > 0 ? cx + lo : 0;
+        const int x1 = cx + hi < g.n[0] ? cx + hi : g.n[0] - 1;
+        if (x1 < x0) continue;
         const uint32_t e = cell_start[row + uint32_t(x1) + 1];
         // Per candidate only what depends on j (most candidates fall outside the support,
         // so this loop's few instructions are a large part of the force kernel): the row
@@ -56,7 +77,7 @@ HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __
         }
       } else {
         for (int dx = -RX; dx <= RX; ++dx) {
-          if (g.n[0] < 2 * RX + 1 && dx != 0) continue;
+          if (dx < lo || dx > hi || (g.n[0] < 2 * RX + 1 && dx != 0)) continue;
           const uint32_t c = row + uint32_t((cx + dx + g.n[0]) % g.n[0]);
           const float ox = float(dx) * g.cs[0];
           const uint32_t e = cell_start[c + 1];

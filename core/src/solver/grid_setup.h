@@ -46,6 +46,10 @@ inline CellGrid make_cell_grid(const CaseConfig& c, int reach_x, int reach_yz) {
   g.reach_x = reach_x;
   g.reach_yz = reach_yz;
   g.reach = std::max(reach_x, reach_yz);
+  // 2h widened by 1e-4 of itself, so that the rounding of the trimmed stencil's bounds
+  // (approximate sqrt and division with --use_fast_math on the GPU) never cuts a pair
+  // inside 2h; the pair terms cut at 2h themselves
+  g.support = float(2.0 * c.h * (1.0 + 1e-4));
   uint64_t total = 1;
   for (int a = 0; a < 3; ++a) {
     const double support = 2.0 * c.h / (a == 0 ? reach_x : reach_yz);  // the cell size's lower bound
