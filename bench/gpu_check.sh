@@ -22,6 +22,12 @@ gt=""
   cmake --version | head -1
   ls /usr/include/openssl/evp.h 2>&1
 } 2>&1 | tee "$out/env.txt"
+# The Python packages without installing them (the machine has no network): hydrosph.X
+# maps to the folder X as pyproject.toml's package-dir does.
+shim=/tmp/hydrosph-py
+rm -rf "$shim" && mkdir -p "$shim/hydrosph" && cp -r python/hydrosph/. "$shim/hydrosph/"
+for p in preprocess postprocess validation workflows; do ln -s "$PWD/$p" "$shim/hydrosph/$p"; done
+export PYTHONPATH=$shim${PYTHONPATH:+:$PYTHONPATH}
 echo "== build" | tee "$out/build.txt"
 cmake -S core -B build/cuda -DCMAKE_BUILD_TYPE=Release -DHYDROSPH_CUDA=ON \
   -DCMAKE_CUDA_ARCHITECTURES=90 $gt >>"$out/build.txt" 2>&1 &&
@@ -31,9 +37,9 @@ tail -5 "$out/build.txt"
 [ $rc -eq 0 ] || { echo "BUILD FAILED"; grep -E "error" "$out/build.txt" | head -20; exit 1; }
 echo "== ctest (CPU and CUDA backends)"
 (cd build/cuda && ctest --output-on-failure -j4 2>&1) | tee "$out/ctest.txt" | tail -6
-echo "== physics tests with the CUDA backend (auto picks the GPU)"
+echo "== physics tests with the CUDA backend (auto picks the GPU; the MPI tests follow in mode mpi)"
 HYDROSPH_SHARED_DATA=${HYDROSPH_SHARED_DATA:-$PWD/.devbuild/data} HYDROSPH_SOLVER=$PWD/build/cuda/hydrosph-solve PYTHONDONTWRITEBYTECODE=1 \
-  python3 -m pytest -q -p no:cacheprovider core/tests 2>&1 | tee "$out/pytest.txt" | tail -8
+  python3 -m pytest -q -p no:cacheprovider --continue-on-collection-errors --ignore=core/tests/test_mpi.py core/tests 2>&1 | tee "$out/pytest.txt" | tail -8
 echo "== benchmark"
 python3 bench/run.py --solver build/cuda/hydrosph-solve --backend cuda --cases "$cases" \
   --steps "$steps" --work /tmp/hydrosph-bench --json "$out/bench.json" 2>&1 | tee "$out/bench.txt"

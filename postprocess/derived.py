@@ -17,7 +17,6 @@ from collections.abc import Mapping
 
 import numpy as np
 import xarray as xr
-from scipy.spatial import cKDTree
 
 from .results import Results, open_results
 
@@ -203,6 +202,8 @@ def _front_of_frame(x: np.ndarray, pos: np.ndarray, radius: float, min_neighbour
         return np.nan
     if min_neighbours <= 0:
         return float(x.max())
+    from scipy.spatial import cKDTree  # only this quantity needs scipy
+
     order = np.argsort(x)[::-1]
     m = 256
     while True:

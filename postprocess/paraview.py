@@ -15,7 +15,6 @@ import tempfile
 from pathlib import Path
 from xml.sax.saxutils import escape
 
-import meshio
 import numpy as np
 
 from .results import FRAME_FIELDS, open_results
@@ -195,6 +194,10 @@ def export_vtu(
     fr.pop("time")
     fr.pop("step")
     n = pos.shape[0]
+    # imported here: reading results needs only h5py, numpy and xarray (the GPU machine
+    # runs the MPI tests without meshio)
+    import meshio
+
     mesh = meshio.Mesh(
         points=pos,
         cells=[("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
