@@ -20,11 +20,34 @@
 
 namespace hydrosph {
 
+// What a particle contributes as a neighbour j that depends on j alone, computed once per
+// force evaluation instead of once in each of its ~75 pairs (measured: docs/benchmarks.md):
+// (P_j / rho_j^2 of the pressure term, c_j of the artificial viscosity, m_j, kind_j), so
+// that one 16-byte load beside velrho gives the pair loop everything of j. The kind is
+// stored as the bits of the normal float 2^23 + kind (a small integer's bits would be a
+// denormal, which flush-to-zero arithmetic may not keep; loads and moves keep any bits).
+constexpr uint32_t kKindTag = 0x4B000000u;
+struct NeighbourTerms {
+  const float4v* velrho;
+  const float* mass;
+  const uint8_t* kind;
+  TaitEos eos;
+  float4v* out;
+  HYDROSPH_HD void operator()(uint32_t j) const {
+    const float rho = velrho[j].w;
+    const float inv_rho = 1.f / rho;
+    out[j] = float4v{eos.pressure(rho) * (inv_rho * inv_rho), eos.sound_speed(rho), mass[j],
+                     uint_as_float(kKindTag + kind[j])};
+  }
+};
+HYDROSPH_HD uint8_t neighbour_kind(const float4v& t) { return uint8_t(float_as_uint(t.w) - kKindTag); }
+
 struct ForcesArgs {
   const float4v* poscell;
   const float4v* velrho;  // (vx, vy, vz, rho)
   const float* mass;
   const uint8_t* kind;
+  const float4v* jterms;  // NeighbourTerms of this state
   const uint32_t* cell_start;
   float4v* ace;      // out: (ax, ay, az, drho/dt)
   float2v* dtterm;   // out: (|a|, signal speed c_i + max_j h|v.r|/(r^2+eta^2))
@@ -92,7 +115,8 @@ struct ForcesEvaluator {
       // product with r, v_ij or rho_j - rho_i and adds an exact zero (one test less for each
       // candidate; measured +1 % on an H100, docs/benchmarks.md); so does a coincident pair.
       if (r2 >= p.support2) return;
-      const uint8_t kj = a.kind[j];
+      const float4v tj = load_ro(a.jterms + j);
+      const uint8_t kj = neighbour_kind(tj);
       if (!fluid_i && kj != kFluid) return;  // boundary-boundary pairs do not interact
       if (kj == kLjBoundary) {  // fluid i, Lennard-Jones wall j: repulsion only
         if (r2 < p.lj.r0sq && r2 > 0.f) {  // the LJ force is singular at r = 0
@@ -104,7 +128,7 @@ struct ForcesEvaluator {
         return;
       }
       const float4v vj = load_ro(a.velrho + j);
-      const float mj = a.mass[j];
+      const float mj = tj.z;
       const float r = sqrtf(r2);
       const float f = kern.f(r);
       // reciprocals shared by the terms below (each division costs several instructions)
@@ -125,13 +149,13 @@ struct ForcesEvaluator {
       const float rhoj = vj.w;
       // Pressure term; each pair's acceleration is gathered in (px, py, pz) so that the
       // frictionless boundary variants can act on it as a whole.
-      const float prs = -mj * (pr_i + p.eos.pressure(rhoj) * (inv_rhoj * inv_rhoj)) * f;
+      const float prs = -mj * (pr_i + tj.x) * f;
       float px = prs * rx, py = prs * ry, pz = prs * rz;
       const bool mixed = (kj != kFluid) != !fluid_i;  // fluid-boundary pair
       const bool viscous = !(mixed && p.friction == BoundaryFriction::no_viscous);
       if (viscous) {
         if constexpr (Visc == ViscosityType::artificial) {
-          artificial_viscosity_monaghan1992(p, mj, rhoi, rhoj, ci, p.eos.sound_speed(rhoj), vr,
+          artificial_viscosity_monaghan1992(p, mj, rhoi, rhoj, ci, tj.y, vr,
                                             inv_r2e, f, rx, ry, rz, px, py, pz);
         } else if (mixed && a.ghost) {
           // fluid-wall pair with the no-slip wall velocity (no_slip_adami2012.h)

@@ -12,12 +12,13 @@
 namespace hydrosph {
 
 // Device bytes per particle: the position and its spare (2 x 24 B; the spare also holds
-// the predicted velocity-density and the time-step terms between sorts), 3 float4 arrays
-// (velrho, poscell, ace; ace is the float4 spare of the sort), mass + spare (8), kind +
+// the predicted velocity-density and the time-step terms between sorts), 4 float4 arrays
+// (velrho, poscell, ace; ace is the float4 spare of the sort; the neighbour terms of
+// physics/forces.h), mass + spare (8), kind +
 // spare (2), group, id, int spare (12), sort keys/permutation with their spares (16).
 // Inlets, outlets and sections add x_n (24 B), SPS its stress (24 B), no-slip walls
 // their velocity (16 B), MPI the halo mask and its spare (2 B).
-constexpr size_t kDeviceBytesPerParticle = 2 * 24 + 3 * 16 + 8 + 2 + 12 + 16;
+constexpr size_t kDeviceBytesPerParticle = 2 * 24 + 4 * 16 + 8 + 2 + 12 + 16;
 
 // Cells of at least the kernel support 2h. Along a periodic axis the cell size divides the
 // period exactly, so that wrapped cells line up.

@@ -337,6 +337,7 @@ class SolverImpl final : public Solver {
 
     poscell_.allocate(n, tally_);
     ace_.allocate(n, tally_);
+    jterms_.allocate(n, tally_);
     mass_.allocate(n, tally_);
     mass_spare_.allocate(n, tally_);
     kind_.allocate(n, tally_);
@@ -477,7 +478,10 @@ class SolverImpl final : public Solver {
                                               tau_.data(), grid_, kern, phys_.support2, phys_.sps});
       });
     }
-    ForcesArgs fa{poscell_.data(), velrho, mass_.data(), kind_.data(), cell_start_.data(),
+    // j's own terms for all rows (with the overlapped exchange the second part reruns it:
+    // the halo rows' state has arrived since)
+    B::for_each(n_, NeighbourTerms{velrho, mass_.data(), kind_.data(), phys_.eos, jterms_.data()});
+    ForcesArgs fa{poscell_.data(), velrho, mass_.data(), kind_.data(), jterms_.data(), cell_start_.data(),
                   ace_.data(), dtterm(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
                   probes_.forces() > 0, multi_ ? halo_.data() : nullptr,
@@ -997,7 +1001,7 @@ class SolverImpl final : public Solver {
   DeviceArray<B, SymTensor> tau_;   // laminar_sps only
   DeviceArray<B, LjPlane> planes_;  // only when the case has /planes
   uint32_t nplanes_ = 0;
-  DeviceArray<B, float4v> velrho_a_, poscell_, ace_, ghost_;
+  DeviceArray<B, float4v> velrho_a_, poscell_, ace_, jterms_, ghost_;
   DeviceArray<B, float> mass_, mass_spare_;
   DeviceArray<B, uint8_t> kind_, kind_spare_;
   DeviceArray<B, int32_t> group_, id_, i32_spare_;
