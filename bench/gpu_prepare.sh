@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Prepares .devbuild/ (git-ignored) for a device call: the GPU machine has no network and
+# receives only the working tree and the carried paths, so GoogleTest, the lab data the
+# physics tests read and the source trees of earlier commits to compare against travel in
+# .devbuild (carry [".devbuild"]).
+#   bash bench/gpu_prepare.sh [NAME=REV ...]     e.g. bash bench/gpu_prepare.sh old=7bd1d45
+# Each NAME=REV becomes .devbuild/ab/NAME (core/ and bench/ of REV), which
+# bench/gpu_session.sh builds and benchmarks beside the working tree.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+rm -rf .devbuild
+mkdir -p .devbuild/data .devbuild/ab
+cp -r /usr/src/googletest .devbuild/
+shared=${HYDROSPH_SHARED_DATA:-../shared/data}
+cp -r "$shared/digitized_dambreak" .devbuild/data/
+for spec in "$@"; do
+  name=${spec%%=*} rev=${spec#*=}
+  mkdir -p ".devbuild/ab/$name"
+  git archive "$rev" core bench | tar -x -C ".devbuild/ab/$name"
+  echo "$rev $(git rev-parse --short "$rev")" >".devbuild/ab/$name/REV"
+done
+du -sh .devbuild

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# One device call that verifies the working tree and measures it against earlier commits
+# on the same card (cards of one kind differ by ~1 %). Prepare first with
+# bench/gpu_prepare.sh, then run it through the device tool with carry [".devbuild"]:
+#   bash bench/gpu_session.sh
+# Stages, in this order, each under its own time limit (seconds, environment):
+#   check     build, ctest, core tests with CUDA, benchmark (bench/gpu_check.sh)  T_CHECK=300
+#   ab        .devbuild/ab/* (built meanwhile, niced) and the tree, spheric2_1M, alternated
+#             REPEAT=2 times, until T_AB=420 s into the call
+#   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off)
+#   profile   Nsight Compute on the force kernel, if started before T_PROF=440 s
+# Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
+# had (the device tool brings back at most a few files).
+set -u
+L=/tmp/logs
+mkdir -p "$L"
+here=$PWD
+(while :; do tar czf "$OUT/l.tmp" -C /tmp logs 2>/dev/null && mv "$OUT/l.tmp" "$OUT/logs.tgz"; sleep 10; done) &
+tarpid=$!
+names=()
+for d in .devbuild/ab/*/; do [ -d "$d" ] && names+=("$(basename "$d")"); done
+specs=()
+for n in "${names[@]}"; do specs+=("$n=$here/.devbuild/ab/$n"); done
+buildpid=""
+if [ ${#specs[@]} -gt 0 ]; then
+  (nice -n 19 env OUT="$L/ab" BUILD_ONLY=1 bash bench/gpu_ab.sh "${specs[@]}" >"$L/abbuild.txt" 2>&1) &
+  buildpid=$!
+fi
+OUT=$L HYDROSPH_SHARED_DATA=$here/.devbuild/data timeout "${T_CHECK:-300}" \
+  bash bench/gpu_check.sh spheric2_1M,spheric2_5M 300 >"$L/check.txt" 2>&1
+echo "check rc $? at $SECONDS s" >>"$L/check.txt"
+w=0
+while [ -n "$buildpid" ] && kill -0 "$buildpid" 2>/dev/null && [ $w -lt 90 ]; do sleep 5; w=$((w + 5)); done
+for ((k = 0; k < ${REPEAT:-2}; ++k)); do
+  for v in "${names[@]}" tree; do
+    [ $SECONDS -gt "${T_AB:-420}" ] && break 2
+    s=build/cuda/hydrosph-solve
+    [ "$v" != tree ] && s=/tmp/ab/$v/hydrosph-solve
+    [ -x "$s" ] || continue
+    timeout 60 python3 bench/run.py --solver "$s" --backend cuda --cases spheric2_1M --steps 300 \
+      --work /tmp/hydrosph-bench --json "$L/ab-$v-$k.json" >"$L/ab-$v-$k.txt" 2>&1
+    grep -E "^\| [a-z]" "$L/ab-$v-$k.txt" | grep -v "^| case" | sed "s/^/$v run $k: /" >>"$L/ab.txt"
+  done
+done
+echo "ab end at $SECONDS s" >>"$L/ab.txt"
+if [ "${T_MPI:-0}" -gt 0 ]; then
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  PYTHONPATH=/tmp/hydrosph-py HYDROSPH_MPI_BACKEND=cuda HYDROSPH_SOLVER=$here/build/cuda/hydrosph-solve \
+    PYTHONDONTWRITEBYTECODE=1 timeout "$T_MPI" python3 -m pytest -v -p no:cacheprovider core/tests/test_mpi.py \
+    >"$L/pytest-mpi.txt" 2>&1
+  echo "mpi rc $? at $SECONDS s" >>"$L/pytest-mpi.txt"
+fi
+case=/tmp/hydrosph-bench/spheric2_1M.h5
+if [ $SECONDS -lt "${T_PROF:-440}" ] && [ -f $case ]; then
+  timeout 60 ncu --kernel-name-base mangled --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
+    --section SpeedOfLight --section Occupancy --section WarpStateStats --section InstructionStats \
+    --metrics smsp__thread_inst_executed_per_inst_executed.ratio,smsp__inst_executed.sum \
+    build/cuda/hydrosph-solve $case -o /tmp/prof/results.h5 --backend cuda --max-steps 15 --quiet >"$L/ncu.txt" 2>&1
+fi
+echo "end at $SECONDS s" >>"$L/ab.txt"
+kill "$tarpid"
+tar czf "$OUT/logs.tgz" -C /tmp logs
