@@ -116,6 +116,65 @@ TEST(CellGrid, NeighboursFineAlongX) {
     for (bool per : {false, true}) check(dim, per, 2, 1);
 }
 
+// any_cell_flagged (the dry-wall test of the force loop): where it says no cell of the
+// stencil is flagged, the neighbour loop visits no particle of a flagged cell.
+TEST(CellGrid, NoFlaggedCellMeansNoSuchNeighbour) {
+  for (int dim : {2, 3})
+    for (bool per : {false, true}) {
+      CaseConfig c;
+      c.dimension = dim;
+      c.h = 0.013;
+      c.domain_max[0] = 0.2;
+      c.domain_max[1] = dim == 3 ? 0.11 : 0;
+      c.domain_max[2] = 0.13;
+      c.periodic[0] = per;
+      const CellGrid g = make_cell_grid(c, 1);
+      std::mt19937 rng(11);
+      std::uniform_real_distribution<double> u(0, 1);
+      const int n = 400;
+      std::vector<float4v> pc(n);
+      std::vector<uint8_t> kind(n);
+      for (int i = 0; i < n; ++i) {
+        // "fluid" (kind 0) only in the lower left corner, so most points see none
+        double3v x{u(rng) * 0.2, dim == 3 ? u(rng) * 0.11 : 0, u(rng) * 0.13};
+        bool out;
+        pc[i] = g.locate(x, out);
+        kind[i] = x.x < 0.05 && x.z < 0.05 ? 0 : 1;
+      }
+      std::vector<int> order(n);
+      for (int i = 0; i < n; ++i) order[i] = i;
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return float_as_uint(pc[a].w) < float_as_uint(pc[b].w); });
+      std::vector<float4v> spc(n);
+      std::vector<uint8_t> skind(n);
+      std::vector<uint32_t> keys(n);
+      for (int i = 0; i < n; ++i) {
+        spc[i] = pc[order[i]];
+        skind[i] = kind[order[i]];
+        keys[i] = float_as_uint(spc[i].w);
+      }
+      std::vector<uint32_t> start(g.ncells + 1);
+      CpuBackend::for_each(n, CellStartFill{keys.data(), start.data(), uint32_t(n), g.ncells});
+      std::vector<uint8_t> flags(g.ncells);
+      CpuBackend::for_each(g.ncells, CellsHoldingKind{start.data(), skind.data(), 0, flags.data()});
+      for (uint32_t cell = 0; cell < g.ncells; ++cell) {
+        bool any = false;
+        for (uint32_t j = start[cell]; j < start[cell + 1]; ++j) any = any || skind[j] == 0;
+        ASSERT_EQ(flags[cell], any ? 1 : 0) << "cell " << cell;
+      }
+      int dry = 0;
+      for (int i = 0; i < n; ++i) {
+        if (any_cell_flagged(g, flags.data(), spc[i])) continue;
+        ++dry;
+        for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float, float, float) {
+          EXPECT_NE(skind[j], 0) << "point " << i << " has a flagged neighbour " << j;
+        });
+      }
+      EXPECT_GT(dry, n / 4);  // the test sees points without flagged cells around
+      EXPECT_LT(dry, n);
+    }
+}
+
 TEST(CellGrid, PeriodicCellsDivideThePeriod) {
   CaseConfig c;
   c.dimension = 2;

@@ -106,6 +106,49 @@ HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restric
   }
 }
 
+// Whether any cell of the whole stencil around p (the cells for_each_neighbour_within may
+// visit, a superset of the trimmed ones) has its flag set; periodic axes wrap as there.
+template <int RX, int R>
+HYDROSPH_HD bool any_cell_flagged_within(const CellGrid& g, const uint8_t* __restrict__ flags, const float4v& p) {
+  int c[3];
+  g.coords(float_as_uint(p.w), c[0], c[1], c[2]);
+  const int reach[3] = {RX, g.active[1] ? R : 0, R};
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = c[a] - reach[a];
+    hi[a] = c[a] + reach[a];
+    if (!g.periodic[a] || g.n[a] < 2 * reach[a] + 1) {  // clamped (a short periodic axis: its cells)
+      lo[a] = lo[a] < 0 ? 0 : lo[a];
+      hi[a] = hi[a] >= g.n[a] ? g.n[a] - 1 : hi[a];
+    }
+  }
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y)
+      for (int x = lo[0]; x <= hi[0]; ++x)
+        if (flags[g.index((x + g.n[0]) % g.n[0], (y + g.n[1]) % g.n[1], (z + g.n[2]) % g.n[2])]) return true;
+  return false;
+}
+
+HYDROSPH_HD bool any_cell_flagged(const CellGrid& g, const uint8_t* __restrict__ flags, const float4v& p) {
+  if (g.reach == 1) return any_cell_flagged_within<1, 1>(g, flags, p);
+  if (g.reach_yz == 1) return any_cell_flagged_within<2, 1>(g, flags, p);
+  return any_cell_flagged_within<2, 2>(g, flags, p);
+}
+
+// flags[c] = 1 where cell c holds a particle of kind `kind` (one thread per cell, over its
+// range of the sorted particles).
+struct CellsHoldingKind {
+  const uint32_t* cell_start;
+  const uint8_t* kinds;
+  uint8_t kind;
+  uint8_t* flags;
+  HYDROSPH_HD void operator()(uint32_t c) const {
+    uint8_t any = 0;
+    for (uint32_t j = cell_start[c]; j < cell_start[c + 1] && !any; ++j) any = kinds[j] == kind;
+    flags[c] = any;
+  }
+};
+
 // Fills cell_start from the sorted cell keys: thread i writes the starts of the cells
 // between the previous particle's cell (exclusive) and its own (inclusive); the last
 // particle also closes the table. Total work O(N + ncells), no atomics.

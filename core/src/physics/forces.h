@@ -61,6 +61,10 @@ struct ForcesArgs {
   // no_tangential: unit normals of the boundary particles by id (case rows), and the ids
   const float4v* normal_by_id = nullptr;
   const int32_t* id = nullptr;
+  // per cell: 1 where it holds a fluid particle (CellsHoldingKind), or nullptr. A boundary
+  // particle with no fluid in its stencil ("dry") then skips its neighbour loop, whose
+  // every pair would be a boundary-boundary pair (HYDROSPH_DRY_WALL_SKIP=1, grid_setup.h)
+  const uint8_t* fluid_cells = nullptr;
 };
 
 template <int D, class Kernel, ViscosityType Visc, DiffusionType Diff>
@@ -103,6 +107,12 @@ struct ForcesEvaluator {
     const float rhoi = vi.w;
     const float pr_i = p.eos.pressure(rhoi) / (rhoi * rhoi);
     const float ci = p.eos.sound_speed(rhoi);
+    if (!fluid_i && a.fluid_cells && !any_cell_flagged(grid, a.fluid_cells, pi)) {
+      // what the loop below gives a boundary particle without fluid neighbours, exactly
+      a.ace[i] = float4v{0.f, 0.f, 0.f, 0.f};
+      a.dtterm[i] = float2v{0.f, ci + 0.f};
+      return;
+    }
     const bool want_momentum = fluid_i || a.boundary_forces;
     SymTensor tau_i{};
     if constexpr (Visc == ViscosityType::laminar_sps) tau_i = a.tau[i];

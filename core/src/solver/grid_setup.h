@@ -42,6 +42,14 @@ inline CellsPerSupport cells_per_support(const CaseConfig&) {
   return {1, 1};
 }
 
+// HYDROSPH_DRY_WALL_SKIP=1: boundary particles without fluid in their stencil skip the
+// force loop (their result is the same, physics/forces.h; a per-cell fluid flag, 1 B a
+// cell, refreshed at each sort). Off by default until measured on a GPU.
+inline bool dry_wall_skip() {
+  const char* e = std::getenv("HYDROSPH_DRY_WALL_SKIP");
+  return e && std::string(e) == "1";
+}
+
 inline CellGrid make_cell_grid(const CaseConfig& c, int reach_x, int reach_yz) {
   CellGrid g;
   g.reach_x = reach_x;

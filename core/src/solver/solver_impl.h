@@ -350,6 +350,7 @@ class SolverImpl final : public Solver {
     perm_.allocate(n, tally_);
     perm_alt_.allocate(n, tally_);
     cell_start_.allocate(size_t(grid_.ncells) + 1, tally_);
+    if (dry_skip_) fluid_cells_.allocate(grid_.ncells, tally_);
     flag_.allocate(1, tally_);
     if (open_) counters_.allocate(2, tally_);
     if (multi_) {
@@ -444,6 +445,8 @@ class SolverImpl final : public Solver {
     } else {
       B::for_each(n_, CellStartFill{keys_.data(), cell_start_.data(), n_, grid_.ncells});
     }
+    if (dry_skip_)
+      B::for_each(grid_.ncells, CellsHoldingKind{cell_start_.data(), kind_.data(), kFluid, fluid_cells_.data()});
   }
 
   // The rows of one launch: all n_ rows (list null), or `count` rows listed in `list`.
@@ -485,7 +488,8 @@ class SolverImpl final : public Solver {
                   ace_.data(), dtterm(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
                   probes_.forces() > 0, multi_ ? halo_.data() : nullptr,
-                  normal_by_id_.size() ? normal_by_id_.data() : nullptr, id_.data()};
+                  normal_by_id_.size() ? normal_by_id_.data() : nullptr, id_.data(),
+                  dry_skip_ ? fluid_cells_.data() : nullptr};
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
       using K = typename M::Kernel;
@@ -968,6 +972,7 @@ class SolverImpl final : public Solver {
   Comm* comm_ = nullptr;
   bool multi_ = false;
   bool overlap_ = false;  // the predicted-state exchange overlaps the force evaluation
+  bool dry_skip_ = dry_wall_skip();  // boundary particles without fluid around skip the forces
   Decomposition decomp_;
   std::vector<int> neighbours_;  // ranks sharing halo cells with this one, ascending
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
@@ -975,6 +980,7 @@ class SolverImpl final : public Solver {
   size_t over_capacity_ = 0;               // rows a failed append would have needed
   DeviceArray<B, uint8_t> halo_, halo_spare_, cell_owner_;
   DeviceArray<B, uint8_t> cell_border_;  // border_cells bits, overlap only
+  DeviceArray<B, uint8_t> fluid_cells_;  // CellsHoldingKind of the fluid, dry_skip_ only
   Rows force_rows_[2], pre_rows_[2];     // interior, then border + halo rows (split_rows)
   DeviceArray<B, uint64_t> needed_by_;
   DeviceArray<B, float4v> normal_by_id_;                             // no_tangential only
