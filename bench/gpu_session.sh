@@ -6,7 +6,10 @@
 # Stages, in this order, each under its own time limit (seconds, environment):
 #   check     build, ctest, core tests with CUDA, benchmark (bench/gpu_check.sh)  T_CHECK=300
 #   ab        .devbuild/ab/* (built meanwhile, niced) and the tree, spheric2_1M, alternated
-#             REPEAT=2 times, until T_AB=420 s into the call
+#             REPEAT=2 times, until T_AB=420 s into the call; VARIANTS adds runs of the
+#             tree's build with an environment, e.g.
+#             VARIANTS="dry:HYDROSPH_DRY_WALL_SKIP=1 b256:HYDROSPH_CUDA_BLOCK=256"
+
 #   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off)
 #   profile   Nsight Compute on the force kernel, if started before T_PROF=440 s
 # Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
@@ -31,13 +34,21 @@ OUT=$L HYDROSPH_SHARED_DATA=$here/.devbuild/data timeout "${T_CHECK:-300}" \
 echo "check rc $? at $SECONDS s" >>"$L/check.txt"
 w=0
 while [ -n "$buildpid" ] && kill -0 "$buildpid" 2>/dev/null && [ $w -lt 90 ]; do sleep 5; w=$((w + 5)); done
+variants=()
+for spec in ${VARIANTS:-}; do variants+=("$spec"); done
 for ((k = 0; k < ${REPEAT:-2}; ++k)); do
-  for v in "${names[@]}" tree; do
+  for v in "${names[@]}" tree "${variants[@]}"; do
     [ $SECONDS -gt "${T_AB:-420}" ] && break 2
     s=build/cuda/hydrosph-solve
-    [ "$v" != tree ] && s=/tmp/ab/$v/hydrosph-solve
+    envs=()
+    if [[ "$v" == *:* ]]; then  # NAME:VAR=VALUE, the tree's build
+      envs=("${v#*:}")
+      v=${v%%:*}
+    elif [ "$v" != tree ]; then
+      s=/tmp/ab/$v/hydrosph-solve
+    fi
     [ -x "$s" ] || continue
-    timeout 60 python3 bench/run.py --solver "$s" --backend cuda --cases spheric2_1M --steps 300 \
+    env "${envs[@]}" timeout 60 python3 bench/run.py --solver "$s" --backend cuda --cases spheric2_1M --steps 300 \
       --work /tmp/hydrosph-bench --json "$L/ab-$v-$k.json" >"$L/ab-$v-$k.txt" 2>&1
     grep -E "^\| [a-z]" "$L/ab-$v-$k.txt" | grep -v "^| case" | sed "s/^/$v run $k: /" >>"$L/ab.txt"
   done

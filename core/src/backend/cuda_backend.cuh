@@ -9,6 +9,7 @@
 #include <thrust/iterator/counting_iterator.h>
 #include <thrust/transform_reduce.h>
 
+#include <cstdlib>
 #include <string>
 
 #include "hydrosph/case.h"
@@ -73,7 +74,18 @@ struct NanMax {
 
 struct CudaBackend {
   static constexpr const char* name = "cuda";
+  // Threads per block of every for_each launch: 128 (the force kernel's 55 registers allow
+  // 9 such blocks, 56 % occupancy, per SM). HYDROSPH_CUDA_BLOCK = 32..1024, a multiple of 32,
+  // overrides it for benchmarks; the kernels' code does not depend on it.
   static constexpr int kBlock = 128;
+  static int block() {
+    static const int b = [] {
+      const char* e = std::getenv("HYDROSPH_CUDA_BLOCK");
+      const int v = e ? std::atoi(e) : 0;
+      return v >= 32 && v <= 1024 && v % 32 == 0 ? v : kBlock;
+    }();
+    return b;
+  }
 
   struct Workspace {
     void* sort_tmp = nullptr;
@@ -109,7 +121,8 @@ struct CudaBackend {
   template <class F>
   static void for_each(uint32_t n, const F& f) {
     if (n == 0) return;
-    for_each_kernel<<<(n + kBlock - 1) / kBlock, kBlock>>>(n, f);
+    const uint32_t b = uint32_t(block());
+    for_each_kernel<<<(n + b - 1) / b, b>>>(n, f);
     cuda_check(cudaGetLastError(), "kernel launch");
   }
 
