@@ -10,7 +10,8 @@
 #             tree's build with an environment, e.g.
 #             VARIANTS="dry:HYDROSPH_DRY_WALL_SKIP=1 b256:HYDROSPH_CUDA_BLOCK=256"
 
-#   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off)
+#   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off);
+#             MPI_K selects tests (pytest -k), e.g. MPI_K="inlet_and_outlet or restart or killed"
 #   profile   Nsight Compute on the force kernel, if started before T_PROF=440 s
 # Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
 # had (the device tool brings back at most a few files).
@@ -57,7 +58,7 @@ echo "ab end at $SECONDS s" >>"$L/ab.txt"
 if [ "${T_MPI:-0}" -gt 0 ]; then
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
   PYTHONPATH=/tmp/hydrosph-py HYDROSPH_MPI_BACKEND=cuda HYDROSPH_SOLVER=$here/build/cuda/hydrosph-solve \
-    PYTHONDONTWRITEBYTECODE=1 timeout "$T_MPI" python3 -m pytest -v -p no:cacheprovider core/tests/test_mpi.py \
+    PYTHONDONTWRITEBYTECODE=1 timeout "$T_MPI" python3 -m pytest -v -p no:cacheprovider ${MPI_K:+-k "$MPI_K"} core/tests/test_mpi.py \
     >"$L/pytest-mpi.txt" 2>&1
   echo "mpi rc $? at $SECONDS s" >>"$L/pytest-mpi.txt"
 fi
