@@ -15,7 +15,8 @@ using namespace hydrosph;
 
 namespace {
 
-void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
+// A 0.2 x 0.11 x 0.13 m box (x-z in 2D), h = 13 mm.
+CaseConfig box(int dim, bool periodic_x) {
   CaseConfig c;
   c.dimension = dim;
   c.h = 0.013;
@@ -24,12 +25,19 @@ void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
   c.domain_max[1] = dim == 3 ? 0.11 : 0;
   c.domain_max[2] = 0.13;
   c.periodic[0] = periodic_x;
-  const CellGrid g = make_cell_grid(c, reach, reach_yz ? reach_yz : reach);
-  EXPECT_GE(g.cs[0] * reach, 2 * c.h * (1 - 1e-6));
-  EXPECT_GE(g.cs[2] * g.reach_yz, 2 * c.h * (1 - 1e-6));
-  std::mt19937 rng(7);
+  return c;
+}
+
+// n random points of the box sorted by cell as the solver keeps them, with the cell table.
+struct SortedPoints {
+  std::vector<double3v> x;   // positions, in sorted order
+  std::vector<float4v> pc;   // cell-relative records, in sorted order
+  std::vector<int> order;    // sorted index -> drawn index
+  std::vector<uint32_t> start;
+};
+SortedPoints sorted_points(const CellGrid& g, int dim, int n, unsigned seed) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
-  const int n = 600;
   std::vector<double3v> x(n);
   for (auto& p : x) p = double3v{u(rng) * 0.2, dim == 3 ? u(rng) * 0.11 : 0, u(rng) * 0.13};
   std::vector<float4v> pc(n);
@@ -37,24 +45,34 @@ void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
     bool out;
     double3v y = x[i];
     pc[i] = g.locate(y, out);
-    ASSERT_FALSE(out);
+    EXPECT_FALSE(out);
   }
-  // sort by cell
-  std::vector<int> order(n);
-  for (int i = 0; i < n; ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return float_as_uint(pc[a].w) < float_as_uint(pc[b].w);
-  });
-  std::vector<float4v> spc(n);
-  std::vector<double3v> sx(n);
+  SortedPoints s;
+  s.order.resize(n);
+  for (int i = 0; i < n; ++i) s.order[i] = i;
+  std::stable_sort(s.order.begin(), s.order.end(),
+                   [&](int a, int b) { return float_as_uint(pc[a].w) < float_as_uint(pc[b].w); });
   std::vector<uint32_t> keys(n);
   for (int i = 0; i < n; ++i) {
-    spc[i] = pc[order[i]];
-    sx[i] = x[order[i]];
-    keys[i] = float_as_uint(spc[i].w);
+    s.pc.push_back(pc[s.order[i]]);
+    s.x.push_back(x[s.order[i]]);
+    keys[i] = float_as_uint(s.pc[i].w);
   }
-  std::vector<uint32_t> start(g.ncells + 1);
-  CpuBackend::for_each(n, CellStartFill{keys.data(), start.data(), uint32_t(n), g.ncells});
+  s.start.resize(g.ncells + 1);
+  CpuBackend::for_each(n, CellStartFill{keys.data(), s.start.data(), uint32_t(n), g.ncells});
+  return s;
+}
+
+void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
+  const CaseConfig c = box(dim, periodic_x);
+  const CellGrid g = make_cell_grid(c, reach, reach_yz ? reach_yz : reach);
+  EXPECT_GE(g.cs[0] * reach, 2 * c.h * (1 - 1e-6));
+  EXPECT_GE(g.cs[2] * g.reach_yz, 2 * c.h * (1 - 1e-6));
+  const int n = 600;
+  const SortedPoints sp = sorted_points(g, dim, n, 7);
+  const std::vector<float4v>& spc = sp.pc;
+  const std::vector<double3v>& sx = sp.x;
+  const std::vector<uint32_t>& start = sp.start;
   const double s2 = 4 * c.h * c.h;
   CellGrid untrimmed = g;
   untrimmed.support = 1e18f;
@@ -121,40 +139,14 @@ TEST(CellGrid, NeighboursFineAlongX) {
 TEST(CellGrid, NoFlaggedCellMeansNoSuchNeighbour) {
   for (int dim : {2, 3})
     for (bool per : {false, true}) {
-      CaseConfig c;
-      c.dimension = dim;
-      c.h = 0.013;
-      c.domain_max[0] = 0.2;
-      c.domain_max[1] = dim == 3 ? 0.11 : 0;
-      c.domain_max[2] = 0.13;
-      c.periodic[0] = per;
-      const CellGrid g = make_cell_grid(c, 1);
-      std::mt19937 rng(11);
-      std::uniform_real_distribution<double> u(0, 1);
+      const CellGrid g = make_cell_grid(box(dim, per), 1);
       const int n = 400;
-      std::vector<float4v> pc(n);
-      std::vector<uint8_t> kind(n);
-      for (int i = 0; i < n; ++i) {
-        // "fluid" (kind 0) only in the lower left corner, so most points see none
-        double3v x{u(rng) * 0.2, dim == 3 ? u(rng) * 0.11 : 0, u(rng) * 0.13};
-        bool out;
-        pc[i] = g.locate(x, out);
-        kind[i] = x.x < 0.05 && x.z < 0.05 ? 0 : 1;
-      }
-      std::vector<int> order(n);
-      for (int i = 0; i < n; ++i) order[i] = i;
-      std::stable_sort(order.begin(), order.end(),
-                       [&](int a, int b) { return float_as_uint(pc[a].w) < float_as_uint(pc[b].w); });
-      std::vector<float4v> spc(n);
+      const SortedPoints sp = sorted_points(g, dim, n, 11);
+      const std::vector<float4v>& spc = sp.pc;
+      const std::vector<uint32_t>& start = sp.start;
+      // "fluid" (kind 0) only in the lower left corner, so most points see none
       std::vector<uint8_t> skind(n);
-      std::vector<uint32_t> keys(n);
-      for (int i = 0; i < n; ++i) {
-        spc[i] = pc[order[i]];
-        skind[i] = kind[order[i]];
-        keys[i] = float_as_uint(spc[i].w);
-      }
-      std::vector<uint32_t> start(g.ncells + 1);
-      CpuBackend::for_each(n, CellStartFill{keys.data(), start.data(), uint32_t(n), g.ncells});
+      for (int i = 0; i < n; ++i) skind[i] = sp.x[i].x < 0.05 && sp.x[i].z < 0.05 ? 0 : 1;
       std::vector<uint8_t> flags(g.ncells);
       CpuBackend::for_each(g.ncells, CellsHoldingKind{start.data(), skind.data(), 0, flags.data()});
       for (uint32_t cell = 0; cell < g.ncells; ++cell) {
