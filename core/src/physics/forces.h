@@ -21,7 +21,8 @@
 namespace hydrosph {
 
 // What a particle contributes as a neighbour j that depends on j alone, computed once per
-// force evaluation instead of once in each of its ~75 pairs (measured: docs/benchmarks.md):
+// force evaluation instead of once in each of its ~75 pairs (measured: docs/benchmarks.md),
+// and read by the particle itself for its own P_i / rho_i^2 and c_i (one definition):
 // (P_j / rho_j^2 of the pressure term, c_j of the artificial viscosity, m_j, kind_j), so
 // that one 16-byte load beside velrho gives the pair loop everything of j. The kind is
 // stored as the bits of the normal float 2^23 + kind (a small integer's bits would be a
@@ -105,8 +106,9 @@ struct ForcesEvaluator {
     const float4v vi = a.velrho[i];
     const bool fluid_i = a.kind[i] == kFluid;
     const float rhoi = vi.w;
-    const float pr_i = p.eos.pressure(rhoi) / (rhoi * rhoi);
-    const float ci = p.eos.sound_speed(rhoi);
+    const float4v ti = a.jterms[i];  // i's own P_i / rho_i^2 and c_i, as its neighbours see them
+    const float pr_i = ti.x;
+    const float ci = ti.y;
     if (!fluid_i && a.fluid_cells && !any_cell_flagged(grid, a.fluid_cells, pi)) {
       // what the loop below gives a boundary particle without fluid neighbours, exactly
       a.ace[i] = float4v{0.f, 0.f, 0.f, 0.f};
