@@ -463,11 +463,12 @@ class SolverImpl final : public Solver {
       B::for_each(r.count, OverRows<F>{f, r.list});
   }
 
-  void forces(const float4v* velrho) { forces(velrho, Rows{}, Rows{}); }
+  void forces(const float4v* velrho) { forces(velrho, Rows{}, Rows{}, Rows{}); }
 
-  // One force evaluation, or a part of one: the no-slip wall velocity and SPS stress
-  // passes over `pre`, the force sums over `rows` (the overlapped exchange splits both).
-  void forces(const float4v* velrho, const Rows& pre, const Rows& rows) {
+  // One force evaluation, or a part of one: the neighbour terms of `terms`, the no-slip
+  // wall velocity and SPS stress passes over `pre`, the force sums over `rows` (the
+  // overlapped exchange splits them).
+  void forces(const float4v* velrho, const Rows& terms, const Rows& pre, const Rows& rows) {
     if (no_slip_) {
       dispatch_kernel_only(cfg_, [&](auto kern) {
         launch(pre, NoSlipGhostVelocity<decltype(kern)>{poscell_.data(), velrho, kind_.data(), cell_start_.data(),
@@ -481,9 +482,7 @@ class SolverImpl final : public Solver {
                                               tau_.data(), grid_, kern, phys_.support2, phys_.sps});
       });
     }
-    // j's own terms for all rows (with the overlapped exchange the second part reruns it:
-    // the halo rows' state has arrived since)
-    B::for_each(n_, NeighbourTerms{velrho, mass_.data(), kind_.data(), phys_.eos, jterms_.data()});
+    launch(terms, NeighbourTerms{velrho, mass_.data(), kind_.data(), phys_.eos, jterms_.data()});
     ForcesArgs fa{poscell_.data(), velrho, mass_.data(), kind_.data(), jterms_.data(), cell_start_.data(),
                   ace_.data(), dtterm(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
@@ -876,9 +875,10 @@ class SolverImpl final : public Solver {
     std::vector<size_t> in_bytes(neighbours_.size());
     for (size_t q = 0; q < in_bytes.size(); ++q) in_bytes[q] = size_t(n_from_[q]) * sizeof(PredictedRecord);
     std::unique_ptr<PendingExchange> pending = comm_->exchange_start(neighbours_, pack_predicted(), in_bytes);
-    forces(velrho_b(), pre_rows_[0], force_rows_[0]);
+    forces(velrho_b(), Rows{}, pre_rows_[0], force_rows_[0]);
     unpack_predicted(comm_->exchange_finish(std::move(pending)));
-    forces(velrho_b(), pre_rows_[1], force_rows_[1]);
+    // the neighbour terms again only where the state has changed since: the halo rows
+    forces(velrho_b(), Rows{halo_slot_.data(), n_halo_}, pre_rows_[1], force_rows_[1]);
   }
 
   // The rows split into interior (part 0) and the rest (part 1: border rows and halo
