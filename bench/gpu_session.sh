@@ -4,7 +4,7 @@
 # bench/gpu_prepare.sh, then run it through the device tool with carry [".devbuild"]:
 #   bash bench/gpu_session.sh
 # Stages, in this order, each under its own time limit (seconds, environment):
-#   check     build, ctest, core tests with CUDA, benchmark (bench/gpu_check.sh)  T_CHECK=300
+#   check     build, ctest, core tests with CUDA, benchmark of BENCH_CASES (bench/gpu_check.sh)  T_CHECK=300
 #   ab        .devbuild/ab/* (built meanwhile, niced) and the tree, spheric2_1M, alternated
 #             REPEAT=2 times, until T_AB=420 s into the call; VARIANTS adds runs of the
 #             tree's build with an environment, e.g.
@@ -31,7 +31,7 @@ if [ ${#specs[@]} -gt 0 ]; then
   buildpid=$!
 fi
 OUT=$L HYDROSPH_SHARED_DATA=$here/.devbuild/data timeout "${T_CHECK:-300}" \
-  bash bench/gpu_check.sh spheric2_1M,spheric2_5M 300 >"$L/check.txt" 2>&1
+  bash bench/gpu_check.sh "${BENCH_CASES:-spheric2_1M,spheric2_5M}" 300 >"$L/check.txt" 2>&1
 echo "check rc $? at $SECONDS s" >>"$L/check.txt"
 w=0
 while [ -n "$buildpid" ] && kill -0 "$buildpid" 2>/dev/null && [ $w -lt 90 ]; do sleep 5; w=$((w + 5)); done
