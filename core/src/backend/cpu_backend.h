@@ -41,12 +41,9 @@ struct CpuBackend {
 
   template <class F>
   static void for_each(uint32_t n, const F& f) {
-    // Blocks of 1024 consecutive sorted particles handed out as threads come free: a
-    // block's neighbours are mostly its own (cache locality), and the cheap boundary
-    // particles, sorted before the fluid, do not leave one thread with the fluid alone (a
-    // static split of the SPHERIC 2 case ran 20 % slower on 2 threads). Each i writes only
-    // its own results, so the schedule does not change them.
-#pragma omp parallel for schedule(dynamic, 1024) if (n >= kParallelFrom)
+    // Static schedule: each thread gets a fixed block of the cell-sorted particles, so a
+    // thread's neighbours are mostly its own (cache locality) and runs are repeatable.
+#pragma omp parallel for schedule(static) if (n >= kParallelFrom)
     for (long long i = 0; i < (long long)n; ++i) f(uint32_t(i));
   }
 
