@@ -1,5 +1,5 @@
-// Neighbour search against brute force, with and without periodic axes, over both cell
-// tables and over the fluid table alone, and the trimmed stencil against the whole one.
+// Neighbour search against brute force, with and without periodic axes, and the trimmed
+// stencil against the whole one.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -28,12 +28,10 @@ CaseConfig box(int dim, bool periodic_x) {
   return c;
 }
 
-// n random points of the box, a third of them "boundary" (kind 1), sorted by group and
-// cell as the solver keeps them, with the two cell tables.
+// n random points of the box sorted by cell as the solver keeps them, with the cell table.
 struct SortedPoints {
   std::vector<double3v> x;   // positions, in sorted order
   std::vector<float4v> pc;   // cell-relative records, in sorted order
-  std::vector<uint8_t> kind;  // in sorted order
   std::vector<int> order;    // sorted index -> drawn index
   std::vector<uint32_t> start;
 };
@@ -43,27 +41,25 @@ SortedPoints sorted_points(const CellGrid& g, int dim, int n, unsigned seed) {
   std::vector<double3v> x(n);
   for (auto& p : x) p = double3v{u(rng) * 0.2, dim == 3 ? u(rng) * 0.11 : 0, u(rng) * 0.13};
   std::vector<float4v> pc(n);
-  std::vector<uint32_t> key(n);
   for (int i = 0; i < n; ++i) {
     bool out;
     double3v y = x[i];
     pc[i] = g.locate(y, out);
     EXPECT_FALSE(out);
-    key[i] = group_cell_key(float_as_uint(pc[i].w), i % 3 != 0, g.ncells);
   }
   SortedPoints s;
   s.order.resize(n);
   for (int i = 0; i < n; ++i) s.order[i] = i;
-  std::stable_sort(s.order.begin(), s.order.end(), [&](int a, int b) { return key[a] < key[b]; });
+  std::stable_sort(s.order.begin(), s.order.end(),
+                   [&](int a, int b) { return float_as_uint(pc[a].w) < float_as_uint(pc[b].w); });
   std::vector<uint32_t> keys(n);
   for (int i = 0; i < n; ++i) {
     s.pc.push_back(pc[s.order[i]]);
     s.x.push_back(x[s.order[i]]);
-    s.kind.push_back(s.order[i] % 3 != 0 ? 0 : 1);
-    keys[i] = key[s.order[i]];
+    keys[i] = float_as_uint(s.pc[i].w);
   }
-  s.start.resize(cell_table_entries(g.ncells));
-  CpuBackend::for_each(n, CellStartFill{keys.data(), s.start.data(), uint32_t(n), 2 * g.ncells});
+  s.start.resize(g.ncells + 1);
+  CpuBackend::for_each(n, CellStartFill{keys.data(), s.start.data(), uint32_t(n), g.ncells});
   return s;
 }
 
@@ -82,12 +78,8 @@ void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
   untrimmed.support = 1e18f;
   size_t visited = 0, stencil = 0;
   for (int i = 0; i < n; ++i) {
-    std::set<int> found, found_fluid;
-    for_each_neighbour(g, start.data(), spc.data(), spc[i], Among::fluid, [&](uint32_t j, float, float, float) {
-      EXPECT_EQ(sp.kind[j], 0) << "the fluid table of " << i << " holds a boundary point " << j;
-      found_fluid.insert(int(j));
-    });
-    for_each_neighbour(g, start.data(), spc.data(), spc[i], Among::all, [&](uint32_t j, float rx, float ry, float rz) {
+    std::set<int> found;
+    for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float rx, float ry, float rz) {
       const double r2 = double(rx) * rx + double(ry) * ry + double(rz) * rz;
       if (r2 < s2 && int(j) != i) {
         found.insert(int(j));
@@ -105,17 +97,14 @@ void check(int dim, bool periodic_x, int reach, int reach_yz = 0) {
       if (periodic_x) dx -= 0.2 * std::round(dx / 0.2);
       if (dx * dx + dy * dy + dz * dz < s2 * (1 - 1e-6)) brute.insert(j);
     }
-    for (int j : brute) {
-      EXPECT_TRUE(found.count(j)) << "missed neighbour " << j << " of " << i;
-      if (sp.kind[j] == 0) EXPECT_TRUE(found_fluid.count(j)) << "missed fluid neighbour " << j << " of " << i;
-    }
+    for (int j : brute) EXPECT_TRUE(found.count(j)) << "missed neighbour " << j << " of " << i;
     // the trimmed stencil leaves out only candidates of the whole stencil that lie outside
     // the support
     std::set<int> trimmed, whole;
-    for_each_neighbour(g, start.data(), spc.data(), spc[i], Among::all, [&](uint32_t j, float, float, float) {
+    for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float, float, float) {
       trimmed.insert(int(j));
     });
-    for_each_neighbour(untrimmed, start.data(), spc.data(), spc[i], Among::all, [&](uint32_t j, float, float, float) {
+    for_each_neighbour(untrimmed, start.data(), spc.data(), spc[i], [&](uint32_t j, float, float, float) {
       whole.insert(int(j));
     });
     for (int j : trimmed) EXPECT_TRUE(whole.count(j)) << j << " visited outside the stencil of " << i;
@@ -143,6 +132,39 @@ TEST(CellGrid, NeighboursPeriodic3D) { for (int r : {1, 2}) check(3, true, r); }
 TEST(CellGrid, NeighboursFineAlongX) {
   for (int dim : {2, 3})
     for (bool per : {false, true}) check(dim, per, 2, 1);
+}
+
+// any_cell_flagged (the dry-wall test of the force loop): where it says no cell of the
+// stencil is flagged, the neighbour loop visits no particle of a flagged cell.
+TEST(CellGrid, NoFlaggedCellMeansNoSuchNeighbour) {
+  for (int dim : {2, 3})
+    for (bool per : {false, true}) {
+      const CellGrid g = make_cell_grid(box(dim, per), 1);
+      const int n = 400;
+      const SortedPoints sp = sorted_points(g, dim, n, 11);
+      const std::vector<float4v>& spc = sp.pc;
+      const std::vector<uint32_t>& start = sp.start;
+      // "fluid" (kind 0) only in the lower left corner, so most points see none
+      std::vector<uint8_t> skind(n);
+      for (int i = 0; i < n; ++i) skind[i] = sp.x[i].x < 0.05 && sp.x[i].z < 0.05 ? 0 : 1;
+      std::vector<uint8_t> flags(g.ncells);
+      CpuBackend::for_each(g.ncells, CellsHoldingKind{start.data(), skind.data(), 0, flags.data()});
+      for (uint32_t cell = 0; cell < g.ncells; ++cell) {
+        bool any = false;
+        for (uint32_t j = start[cell]; j < start[cell + 1]; ++j) any = any || skind[j] == 0;
+        ASSERT_EQ(flags[cell], any ? 1 : 0) << "cell " << cell;
+      }
+      int dry = 0;
+      for (int i = 0; i < n; ++i) {
+        if (any_cell_flagged(g, flags.data(), spc[i])) continue;
+        ++dry;
+        for_each_neighbour(g, start.data(), spc.data(), spc[i], [&](uint32_t j, float, float, float) {
+          EXPECT_NE(skind[j], 0) << "point " << i << " has a flagged neighbour " << j;
+        });
+      }
+      EXPECT_GT(dry, n / 4);  // the test sees points without flagged cells around
+      EXPECT_LT(dry, n);
+    }
 }
 
 TEST(CellGrid, PeriodicCellsDivideThePeriod) {

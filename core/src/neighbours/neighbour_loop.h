@@ -2,23 +2,12 @@
 // (2 reach_yz + 1) across), with the separation r = x_point - x_j formed from cell-relative
 // coordinates (see cell_grid.h).
 //
-// Each cell table is the exclusive prefix of its group's cell occupancy (ncells + 1
-// entries): the group's particles of cells a..b are the contiguous range
-// [table[a], table[b + 1]).
+// cell_start is the exclusive prefix of cell occupancy (ncells + 1 entries): the
+// particles of cells a..b are the contiguous range [cell_start[a], cell_start[b + 1]).
 // Along a non-periodic x axis the 2 reach_x + 1 cells of one (y, z) row are visited as one range
 // (as DualSPHysics does), j's own x cell read from its record. Periodic axes wrap the cell
 // index; the geometric offset stays the unwrapped one, so a pair across a periodic face
 // gets its true short separation.
-//
-// The particles are sorted by (group, cell): first the non-fluid particles (boundary and
-// Lennard-Jones walls) cell by cell, then the fluid cell by cell, as DualSPHysics keeps
-// them (Dominguez, Crespo & Gomez-Gesteira 2013, Comput. Phys. Commun. 184:617).
-// cell_start holds two tables, one per group, sharing the entry between them (2 ncells + 1
-// entries, group_cell_key below). A loop over the neighbours of a boundary particle or of a
-// probe, which needs the fluid alone, walks the fluid table only (Among::fluid): a wall
-// without fluid around visits no candidate, and a warp of wall particles no longer walks
-// its wall neighbours to discard them. A fluid particle walks both tables (Among::all),
-// the same candidates as one table of all particles, in one more range per row.
 //
 // The stencil is trimmed to the point's support sphere (radius g.support): a row whose
 // (y, z) slab lies farther than the support from the point is skipped, and each row's x
@@ -33,18 +22,12 @@
 
 namespace hydrosph {
 
-enum class Among : uint32_t { all = 0, fluid = 1 };  // the first table walked (0 non-fluid, 1 fluid)
-
-// The sort key of a particle in cell `cell`: its group's table offset plus its cell.
-HYDROSPH_HD uint32_t group_cell_key(uint32_t cell, bool fluid, uint32_t ncells) { return fluid ? ncells + cell : cell; }
-
 // RX, R = the grid's reach along x and across as constants (below), so that the compiler
 // unrolls the row loops.
 template <int RX, int R, class Visit>
 HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __restrict__ cell_start,
                                            const float4v* __restrict__ poscell, const float4v& p,
-                                           Among among, Visit& visit) {
-  const uint32_t t0 = uint32_t(among);
+                                           Visit& visit) {
   int cx, cy, cz;
   g.coords(float_as_uint(p.w), cx, cy, cz);
   const int ylo = g.active[1] ? -R : 0, yhi = g.active[1] ? R : 0;
@@ -78,6 +61,7 @@ HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __
         const int x0 = cx + lo > 0 ? cx + lo : 0;
         const int x1 = cx + hi < g.n[0] ? cx + hi : g.n[0] - 1;
         if (x1 < x0) continue;
+        const uint32_t e = cell_start[row + uint32_t(x1) + 1];
         // Per candidate only what depends on j (most candidates fall outside the support,
         // so this loop's few instructions are a large part of the force kernel): the row
         // offsets are taken off p once, and j's x cell offset dx (|dx| <= reach) becomes a
@@ -86,27 +70,20 @@ HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __
         // the slower int-to-float conversion.
         const float py = p.y - oy, pz = p.z - oz;
         const uint32_t bias = row + uint32_t(cx) - 0x4B400000u;
-        for (uint32_t t = t0; t < 2; ++t) {
-          const uint32_t* cs = cell_start + t * g.ncells;
-          const uint32_t e = cs[row + uint32_t(x1) + 1];
-          for (uint32_t j = cs[row + uint32_t(x0)]; j < e; ++j) {
-            const float4v q = load_ro(poscell + j);
-            const float dx = uint_as_float(float_as_uint(q.w) - bias) - 12582912.f;
-            visit(j, p.x - q.x - dx * g.cs[0], py - q.y, pz - q.z);
-          }
+        for (uint32_t j = cell_start[row + uint32_t(x0)]; j < e; ++j) {
+          const float4v q = load_ro(poscell + j);
+          const float dx = uint_as_float(float_as_uint(q.w) - bias) - 12582912.f;
+          visit(j, p.x - q.x - dx * g.cs[0], py - q.y, pz - q.z);
         }
       } else {
         for (int dx = -RX; dx <= RX; ++dx) {
           if (dx < lo || dx > hi || (g.n[0] < 2 * RX + 1 && dx != 0)) continue;
           const uint32_t c = row + uint32_t((cx + dx + g.n[0]) % g.n[0]);
           const float ox = float(dx) * g.cs[0];
-          for (uint32_t t = t0; t < 2; ++t) {
-            const uint32_t* cs = cell_start + t * g.ncells;
-            const uint32_t e = cs[c + 1];
-            for (uint32_t j = cs[c]; j < e; ++j) {
-              const float4v q = load_ro(poscell + j);
-              visit(j, p.x - q.x - ox, p.y - q.y - oy, p.z - q.z - oz);
-            }
+          const uint32_t e = cell_start[c + 1];
+          for (uint32_t j = cell_start[c]; j < e; ++j) {
+            const float4v q = load_ro(poscell + j);
+            visit(j, p.x - q.x - ox, p.y - q.y - oy, p.z - q.z - oz);
           }
         }
       }
@@ -116,32 +93,75 @@ HYDROSPH_HD void for_each_neighbour_within(const CellGrid& g, const uint32_t* __
 
 template <class Visit>
 HYDROSPH_HD void for_each_neighbour(const CellGrid& g, const uint32_t* __restrict__ cell_start,
-                                    const float4v* __restrict__ poscell, const float4v& p, Among among,
+                                    const float4v* __restrict__ poscell, const float4v& p,
                                     Visit&& visit) {
   // The reaches are 1 or 2 (grid_setup.h); as constants they let the compiler unroll the
   // row loops (measured: docs/benchmarks.md).
   if (g.reach == 1) {
-    for_each_neighbour_within<1, 1>(g, cell_start, poscell, p, among, visit);
+    for_each_neighbour_within<1, 1>(g, cell_start, poscell, p, visit);
   } else if (g.reach_yz == 1) {
-    for_each_neighbour_within<2, 1>(g, cell_start, poscell, p, among, visit);
+    for_each_neighbour_within<2, 1>(g, cell_start, poscell, p, visit);
   } else {
-    for_each_neighbour_within<2, 2>(g, cell_start, poscell, p, among, visit);
+    for_each_neighbour_within<2, 2>(g, cell_start, poscell, p, visit);
   }
 }
 
-// Fills cell_start from the sorted keys (nkeys = 2 ncells of group_cell_key): thread i
-// writes the starts of the keys between the previous particle's (exclusive) and its own
-// (inclusive); the last particle also closes the table. Total work O(N + nkeys), no atomics.
+// Whether any cell of the whole stencil around p (the cells for_each_neighbour_within may
+// visit, a superset of the trimmed ones) has its flag set; periodic axes wrap as there.
+template <int RX, int R>
+HYDROSPH_HD bool any_cell_flagged_within(const CellGrid& g, const uint8_t* __restrict__ flags, const float4v& p) {
+  int c[3];
+  g.coords(float_as_uint(p.w), c[0], c[1], c[2]);
+  const int reach[3] = {RX, g.active[1] ? R : 0, R};
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = c[a] - reach[a];
+    hi[a] = c[a] + reach[a];
+    if (!g.periodic[a] || g.n[a] < 2 * reach[a] + 1) {  // clamped (a short periodic axis: its cells)
+      lo[a] = lo[a] < 0 ? 0 : lo[a];
+      hi[a] = hi[a] >= g.n[a] ? g.n[a] - 1 : hi[a];
+    }
+  }
+  for (int z = lo[2]; z <= hi[2]; ++z)
+    for (int y = lo[1]; y <= hi[1]; ++y)
+      for (int x = lo[0]; x <= hi[0]; ++x)
+        if (flags[g.index((x + g.n[0]) % g.n[0], (y + g.n[1]) % g.n[1], (z + g.n[2]) % g.n[2])]) return true;
+  return false;
+}
+
+HYDROSPH_HD bool any_cell_flagged(const CellGrid& g, const uint8_t* __restrict__ flags, const float4v& p) {
+  if (g.reach == 1) return any_cell_flagged_within<1, 1>(g, flags, p);
+  if (g.reach_yz == 1) return any_cell_flagged_within<2, 1>(g, flags, p);
+  return any_cell_flagged_within<2, 2>(g, flags, p);
+}
+
+// flags[c] = 1 where cell c holds a particle of kind `kind` (one thread per cell, over its
+// range of the sorted particles).
+struct CellsHoldingKind {
+  const uint32_t* cell_start;
+  const uint8_t* kinds;
+  uint8_t kind;
+  uint8_t* flags;
+  HYDROSPH_HD void operator()(uint32_t c) const {
+    uint8_t any = 0;
+    for (uint32_t j = cell_start[c]; j < cell_start[c + 1] && !any; ++j) any = kinds[j] == kind;
+    flags[c] = any;
+  }
+};
+
+// Fills cell_start from the sorted cell keys: thread i writes the starts of the cells
+// between the previous particle's cell (exclusive) and its own (inclusive); the last
+// particle also closes the table. Total work O(N + ncells), no atomics.
 struct CellStartFill {
   const uint32_t* keys;
   uint32_t* cell_start;
-  uint32_t n, nkeys;
+  uint32_t n, ncells;
   HYDROSPH_HD void operator()(uint32_t i) const {
     const uint32_t k = keys[i];
     const uint32_t prev = i == 0 ? 0 : keys[i - 1] + 1;
     for (uint32_t c = prev; c <= k; ++c) cell_start[c] = i;
     if (i == n - 1)
-      for (uint32_t c = k + 1; c <= nkeys; ++c) cell_start[c] = n;
+      for (uint32_t c = k + 1; c <= ncells; ++c) cell_start[c] = n;
   }
 };
 

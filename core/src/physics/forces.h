@@ -62,6 +62,10 @@ struct ForcesArgs {
   // no_tangential: unit normals of the boundary particles by id (case rows), and the ids
   const float4v* normal_by_id = nullptr;
   const int32_t* id = nullptr;
+  // per cell: 1 where it holds a fluid particle (CellsHoldingKind), or nullptr. A boundary
+  // particle with no fluid in its stencil ("dry") then skips its neighbour loop, whose
+  // every pair would be a boundary-boundary pair (HYDROSPH_DRY_WALL_SKIP=1, grid_setup.h)
+  const uint8_t* fluid_cells = nullptr;
 };
 
 template <int D, class Kernel, ViscosityType Visc, DiffusionType Diff>
@@ -77,10 +81,10 @@ struct ForcesEvaluator {
     float ax = 0.f, ay = 0.f, az = 0.f;
     if (a.boundary_forces) {
       const float inv_mi = 1.f / a.mass[i];
-      for_each_neighbour(grid, a.cell_start, a.poscell, a.poscell[i], Among::fluid,
+      for_each_neighbour(grid, a.cell_start, a.poscell, a.poscell[i],
                          [&](uint32_t j, float rx, float ry, float rz) {
         const float r2 = rx * rx + ry * ry + rz * rz;
-        if (r2 >= p.lj.r0sq || r2 < 1e-18f) return;
+        if (r2 >= p.lj.r0sq || r2 < 1e-18f || a.kind[j] != kFluid) return;
         const float s = a.mass[j] * inv_mi * p.lj.scale(sqrtf(r2));
         ax += s * rx;
         ay += s * ry;
@@ -105,13 +109,18 @@ struct ForcesEvaluator {
     const float4v ti = a.jterms[i];  // i's own P_i / rho_i^2 and c_i, as its neighbours see them
     const float pr_i = ti.x;
     const float ci = ti.y;
+    if (!fluid_i && a.fluid_cells && !any_cell_flagged(grid, a.fluid_cells, pi)) {
+      // what the loop below gives a boundary particle without fluid neighbours, exactly
+      a.ace[i] = float4v{0.f, 0.f, 0.f, 0.f};
+      a.dtterm[i] = float2v{0.f, ci + 0.f};
+      return;
+    }
     const bool want_momentum = fluid_i || a.boundary_forces;
     SymTensor tau_i{};
     if constexpr (Visc == ViscosityType::laminar_sps) tau_i = a.tau[i];
     float ax = 0.f, ay = 0.f, az = 0.f, ar = 0.f, visc_dt = 0.f;
 
-    // a boundary particle interacts with fluid neighbours only: it walks the fluid table
-    for_each_neighbour(grid, a.cell_start, a.poscell, pi, fluid_i ? Among::all : Among::fluid,
+    for_each_neighbour(grid, a.cell_start, a.poscell, pi,
                        [&](uint32_t j, float rx, float ry, float rz) {
       const float r2 = rx * rx + ry * ry + rz * rz;
       // Outside the support. i itself (r = 0) is not excluded: every term of the pair is a
@@ -120,6 +129,7 @@ struct ForcesEvaluator {
       if (r2 >= p.support2) return;
       const float4v tj = load_ro(a.jterms + j);
       const uint8_t kj = neighbour_kind(tj);
+      if (!fluid_i && kj != kFluid) return;  // boundary-boundary pairs do not interact
       if (kj == kLjBoundary) {  // fluid i, Lennard-Jones wall j: repulsion only
         if (r2 < p.lj.r0sq && r2 > 0.f) {  // the LJ force is singular at r = 0
           const float s = p.lj.scale(sqrtf(r2));

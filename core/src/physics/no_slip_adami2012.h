@@ -28,9 +28,9 @@ struct NoSlipGhostVelocity {
       return;
     }
     float sw = 0.f, su = 0.f, sv = 0.f, sz = 0.f;
-    for_each_neighbour(grid, cell_start, poscell, poscell[i], Among::fluid, [&](uint32_t j, float rx, float ry, float rz) {
+    for_each_neighbour(grid, cell_start, poscell, poscell[i], [&](uint32_t j, float rx, float ry, float rz) {
       const float r2 = rx * rx + ry * ry + rz * rz;
-      if (r2 >= support2) return;
+      if (r2 >= support2 || kind[j] != kFluid) return;
       const float w = kern.w(sqrtf(r2));
       const float4v v = velrho[j];
       sw += w;

@@ -30,9 +30,9 @@ struct FluidFraction {
     const float4v p = grid.locate(x, outside);
     float sum = 0.f;
     if (!outside) {
-      for_each_neighbour(grid, a.cell_start, a.poscell, p, Among::fluid, [&](uint32_t j, float rx, float ry, float rz) {
+      for_each_neighbour(grid, a.cell_start, a.poscell, p, [&](uint32_t j, float rx, float ry, float rz) {
         const float r2 = rx * rx + ry * ry + rz * rz;
-        if (r2 >= support2) return;
+        if (r2 >= support2 || a.kind[j] != kFluid) return;
         const float4v vj = a.velrho[j];
         sum += a.mass[j] / vj.w * kern.w(sqrtf(r2));
       });
@@ -58,9 +58,9 @@ struct PointInterpolation {
     const float4v q = grid.locate(x, outside);
     float w = 0.f, u = 0.f, v = 0.f, z = 0.f, pr = 0.f;
     if (!outside) {
-      for_each_neighbour(grid, a.cell_start, a.poscell, q, Among::fluid, [&](uint32_t j, float rx, float ry, float rz) {
+      for_each_neighbour(grid, a.cell_start, a.poscell, q, [&](uint32_t j, float rx, float ry, float rz) {
         const float r2 = rx * rx + ry * ry + rz * rz;
-        if (r2 >= p.support2) return;
+        if (r2 >= p.support2 || a.kind[j] != kFluid) return;
         const float4v vj = a.velrho[j];
         const float wj = a.mass[j] / vj.w * kern.w(sqrtf(r2));
         w += wj;

@@ -83,7 +83,7 @@ struct OpenBoundaryArgs {
   const uint8_t* kind;
   uint32_t* spawn;          // out: 1 where a copy is made (inlets only; may be null)
   uint32_t* deleted;        // counter of particles deleted this step
-  uint32_t dead_key;        // the cell word of a deleted particle (ncells; sorted last)
+  uint32_t dead_key;        // the sort key of a deleted particle (ncells)
   const uint8_t* halo;      // neighbour ranks' particles (or null): left alone
 };
 

@@ -55,7 +55,7 @@ struct SpsStress {
     // g_ab = d u_a / d x_b
     float gxx = 0.f, gxy = 0.f, gxz = 0.f, gyx = 0.f, gyy = 0.f, gyz = 0.f, gzx = 0.f, gzy = 0.f,
           gzz = 0.f;
-    for_each_neighbour(grid, cell_start, poscell, pi, Among::all, [&](uint32_t j, float rx, float ry, float rz) {
+    for_each_neighbour(grid, cell_start, poscell, pi, [&](uint32_t j, float rx, float ry, float rz) {
       const float r2 = rx * rx + ry * ry + rz * rz;
       if (r2 >= support2 || r2 < 1e-18f || kind[j] == kLjBoundary) return;
       const float4v vj = load_ro(velrho + j);

@@ -42,6 +42,14 @@ inline CellsPerSupport cells_per_support(const CaseConfig&) {
   return {1, 1};
 }
 
+// HYDROSPH_DRY_WALL_SKIP=1: boundary particles without fluid in their stencil skip the
+// force loop (their result is the same, physics/forces.h; a per-cell fluid flag, 1 B a
+// cell, refreshed at each sort). Off by default until measured on a GPU.
+inline bool dry_wall_skip() {
+  const char* e = std::getenv("HYDROSPH_DRY_WALL_SKIP");
+  return e && std::string(e) == "1";
+}
+
 inline CellGrid make_cell_grid(const CaseConfig& c, int reach_x, int reach_yz) {
   CellGrid g;
   g.reach_x = reach_x;
@@ -95,11 +103,8 @@ inline CellGrid make_cell_grid(const CaseConfig& c) {
   return make_cell_grid(c, k.x, k.yz);
 }
 
-// The entries of the two cell tables (non-fluid and fluid, neighbours/neighbour_loop.h).
-inline size_t cell_table_entries(uint32_t ncells) { return 2 * size_t(ncells) + 1; }
-
 inline size_t estimate_bytes(size_t n, uint32_t ncells, size_t probe_points) {
-  return n * kDeviceBytesPerParticle + cell_table_entries(ncells) * 4 + probe_points * 48 +
+  return n * kDeviceBytesPerParticle + (size_t(ncells) + 1) * 4 + probe_points * 48 +
          n * 8 /* radix sort workspace, about one key+value pair per particle */ + (16u << 20);
 }
 

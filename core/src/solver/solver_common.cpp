@@ -30,6 +30,7 @@ size_t estimate_device_bytes(const Case& c) {
   if (c.config.viscosity != ViscosityType::artificial && c.config.wall_velocity == WallVelocity::adami2012)
     extra += cap * 16;  // no-slip wall velocity
   if (c.config.friction == BoundaryFriction::no_tangential) extra += c.particles.size() * 16;  // normals
+  if (dry_wall_skip()) extra += g.ncells;  // fluid flag per cell
   return estimate_bytes(cap, g.ncells, samples) + extra + c.planes.size() * 32;
 }
 

@@ -2,14 +2,13 @@
 // every per-particle formula lives in the HYDROSPH_HD functors of physics/ and neighbours/.
 //
 // The local particles are one subdomain: a cell grid over the domain box, particles sorted
-// by group (non-fluid, fluid; neighbours/neighbour_loop.h) and cell once per step (the
-// second force evaluation reuses that order; a particle drifts a fraction of a percent of h
-// in half a step, so no pair within the support is missed).
+// by cell once per step (the second force evaluation reuses that order; a particle drifts
+// a fraction of a percent of h in half a step, so no pair within the support is missed).
 //
 // The particle count varies with inlets and outlets: arrays hold `capacity` particles, the
-// first n_ are in use. A deleted particle keeps its row with the cell word ncells (sort key
-// 2 ncells) until the next sort moves it behind the live ones (the compaction); copies
-// made by an inlet are appended behind n_. The counts come back to the host in one 8-byte copy per step.
+// first n_ are in use. A deleted particle keeps its row with the sort key ncells until the
+// next sort moves it behind the live ones (the compaction); copies made by an inlet are
+// appended behind n_. The counts come back to the host in one 8-byte copy per step.
 //
 // Under MPI (parallel/decomposition.h) a rank holds the particles of the cells it owns
 // and, as halo rows, copies of other ranks' particles in the cells around them. A step:
@@ -50,17 +49,12 @@ struct Gather {
   HYDROSPH_HD void operator()(uint32_t i) const { out[i] = in[perm[i]]; }
 };
 
-// The sort key of row i: group_cell_key (neighbour_loop.h: the non-fluid particles' cells,
-// then the fluid's), or 2 ncells for a deleted particle (its cell word is ncells).
 struct ExtractKeys {
   const float4v* poscell;
-  const uint8_t* kind;
   uint32_t* keys;
   uint32_t* perm;
-  uint32_t ncells;
   HYDROSPH_HD void operator()(uint32_t i) const {
-    const uint32_t cell = float_as_uint(poscell[i].w);
-    keys[i] = cell >= ncells ? 2 * ncells : group_cell_key(cell, kind[i] == kFluid, ncells);
+    keys[i] = float_as_uint(poscell[i].w);
     perm[i] = i;
   }
 };
@@ -109,7 +103,7 @@ class SolverImpl final : public Solver {
     if (open_) sections_ = make_sections(c);
     size_t need = estimate_device_bytes(c);
     if (multi_) {  // a rank allocates for its own capacity, the whole cell table and the map
-      const size_t table = cell_table_entries(grid_.ncells) * sizeof(uint32_t);
+      const size_t table = (size_t(grid_.ncells) + 1) * sizeof(uint32_t);
       need = table + size_t(double(need - std::min(need, table)) * double(cap_) / double(derived_capacity(c))) +
              size_t(grid_.ncells) * (sizeof(uint8_t) + sizeof(uint64_t) + (overlap_ ? sizeof(uint8_t) : 0));
     }
@@ -355,7 +349,8 @@ class SolverImpl final : public Solver {
     keys_alt_.allocate(n, tally_);
     perm_.allocate(n, tally_);
     perm_alt_.allocate(n, tally_);
-    cell_start_.allocate(cell_table_entries(grid_.ncells), tally_);
+    cell_start_.allocate(size_t(grid_.ncells) + 1, tally_);
+    if (dry_skip_) fluid_cells_.allocate(grid_.ncells, tally_);
     flag_.allocate(1, tally_);
     if (open_) counters_.allocate(2, tally_);
     if (multi_) {
@@ -418,10 +413,10 @@ class SolverImpl final : public Solver {
   }
 
   void sort_by_cell() {
-    B::for_each(n_, ExtractKeys{poscell_.data(), kind_.data(), keys_.data(), perm_.data(), grid_.ncells});
-    // deleted particles carry the key 2 ncells: one more key value when zones exist
+    B::for_each(n_, ExtractKeys{poscell_.data(), keys_.data(), perm_.data()});
+    // deleted particles carry the key ncells: one more key value when zones exist
     B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), n_,
-                  open_ || multi_ ? 2 * grid_.ncells + 1 : 2 * grid_.ncells, ws_);
+                  open_ || multi_ ? grid_.ncells + 1 : grid_.ncells, ws_);
     sorted_rows_ = n_;
     const uint32_t* perm = perm_.data();
     B::for_each(n_, Gather<double3v>{pos_spare_.data(), pos_a_.data(), perm});
@@ -446,10 +441,12 @@ class SolverImpl final : public Solver {
     n_ -= deleted_pending_;  // the deleted sorted behind the live particles
     deleted_pending_ = 0;
     if (n_ == 0) {
-      B::fill_zero(cell_start_.data(), cell_table_entries(grid_.ncells) * sizeof(uint32_t));
+      B::fill_zero(cell_start_.data(), (size_t(grid_.ncells) + 1) * sizeof(uint32_t));
     } else {
-      B::for_each(n_, CellStartFill{keys_.data(), cell_start_.data(), n_, 2 * grid_.ncells});
+      B::for_each(n_, CellStartFill{keys_.data(), cell_start_.data(), n_, grid_.ncells});
     }
+    if (dry_skip_)
+      B::for_each(grid_.ncells, CellsHoldingKind{cell_start_.data(), kind_.data(), kFluid, fluid_cells_.data()});
   }
 
   // The rows of one launch: all n_ rows (list null), or `count` rows listed in `list`.
@@ -490,7 +487,8 @@ class SolverImpl final : public Solver {
                   ace_.data(), dtterm(), no_slip_ ? ghost_.data() : nullptr,
                   sps_ ? tau_.data() : nullptr, nplanes_ ? planes_.data() : nullptr, nplanes_, n_,
                   probes_.forces() > 0, multi_ ? halo_.data() : nullptr,
-                  normal_by_id_.size() ? normal_by_id_.data() : nullptr, id_.data()};
+                  normal_by_id_.size() ? normal_by_id_.data() : nullptr, id_.data(),
+                  dry_skip_ ? fluid_cells_.data() : nullptr};
     dispatch_models(cfg_, [&](auto m) {
       using M = decltype(m);
       using K = typename M::Kernel;
@@ -974,6 +972,7 @@ class SolverImpl final : public Solver {
   Comm* comm_ = nullptr;
   bool multi_ = false;
   bool overlap_ = false;  // the predicted-state exchange overlaps the force evaluation
+  bool dry_skip_ = dry_wall_skip();  // boundary particles without fluid around skip the forces
   Decomposition decomp_;
   std::vector<int> neighbours_;  // ranks sharing halo cells with this one, ascending
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
@@ -981,6 +980,7 @@ class SolverImpl final : public Solver {
   size_t over_capacity_ = 0;               // rows a failed append would have needed
   DeviceArray<B, uint8_t> halo_, halo_spare_, cell_owner_;
   DeviceArray<B, uint8_t> cell_border_;  // border_cells bits, overlap only
+  DeviceArray<B, uint8_t> fluid_cells_;  // CellsHoldingKind of the fluid, dry_skip_ only
   Rows force_rows_[2], pre_rows_[2];     // interior, then border + halo rows (split_rows)
   DeviceArray<B, uint64_t> needed_by_;
   DeviceArray<B, float4v> normal_by_id_;                             // no_tangential only
