@@ -131,10 +131,10 @@ int main(int argc, char** argv) {
       else if (d.present())
         std::fprintf(stderr, "hydrosph-solve: one rank: the case's /decomposition (made for %d ranks) is not used\n",
                      d.ranks);
-      if (dry_wall_skip())
+      if (!dry_wall_skip())
         std::fprintf(stderr,
-                     "hydrosph-solve: boundary particles without fluid in their stencil skip the force loop "
-                     "(HYDROSPH_DRY_WALL_SKIP=1)\n");
+                     "hydrosph-solve: boundary particles without fluid in their stencil run the whole force loop "
+                     "(HYDROSPH_DRY_WALL_SKIP=0)\n");
     }
     run_case(c, *solver, ro);
     return 0;

@@ -1,5 +1,5 @@
-"""HYDROSPH_DRY_WALL_SKIP=1: boundary particles with no fluid in their stencil skip the
-force loop. Their loop would sum boundary-boundary pairs only, which do not interact, so
+"""Boundary particles with no fluid in their stencil skip the force loop (the default;
+HYDROSPH_DRY_WALL_SKIP=0 runs the whole loop for them). Their loop would sum boundary-boundary pairs only, which do not interact, so
 the results must be bit-identical to the full loop (no tolerance: the skipped particles
 get the loop's exact zeros). The dam break wets walls as it runs (the set of skipped
 particles changes every step); the tank's bed force probe sums the fluid force on
@@ -25,7 +25,7 @@ def _run(case, out, skip):
         env=env,
     )
     assert r.returncode == 0, r.stderr
-    assert ("skip the force loop" in r.stderr) == skip, r.stderr
+    assert ("run the whole force loop" in r.stderr) == (not skip), r.stderr
     return out
 
 

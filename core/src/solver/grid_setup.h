@@ -42,12 +42,13 @@ inline CellsPerSupport cells_per_support(const CaseConfig&) {
   return {1, 1};
 }
 
-// HYDROSPH_DRY_WALL_SKIP=1: boundary particles without fluid in their stencil skip the
-// force loop (their result is the same, physics/forces.h; a per-cell fluid flag, 1 B a
-// cell, refreshed at each sort). Off by default until measured on a GPU.
+// Boundary particles without fluid in their stencil skip the force loop (their result is
+// the same, physics/forces.h; a per-cell fluid flag, 1 B a cell, refreshed at each sort):
+// +2.1 % on an H200 (docs/benchmarks.md, fifth session). HYDROSPH_DRY_WALL_SKIP=0 turns
+// it off (the bit-identity test compares both).
 inline bool dry_wall_skip() {
   const char* e = std::getenv("HYDROSPH_DRY_WALL_SKIP");
-  return e && std::string(e) == "1";
+  return !(e && std::string(e) == "0");
 }
 
 inline CellGrid make_cell_grid(const CaseConfig& c, int reach_x, int reach_yz) {
