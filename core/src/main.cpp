@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
                                                  (d.method.empty() ? "" : ", method '" + d.method + "'") + ")";
       if (ranks > 1) {
         std::fprintf(stderr, "hydrosph-solve: %d ranks, %s; halo transport %s\n", ranks, how.c_str(),
-                     comm->transport().c_str());
+                     solver->halo_transport().c_str());
         std::fprintf(stderr, "hydrosph-solve: %s\n",
                      overlap_transfers()
                          ? "transfers overlap computation: interior forces while the predicted halo state "

@@ -212,6 +212,25 @@ def test_overlap_is_bit_identical(dam_break_runs, tmp_path, ranks):
     assert assert_bit_identical(on, out) == 41
 
 
+def test_staged_halo_buffers_are_bit_identical(dam_break_runs, tmp_path):
+    """HYDROSPH_MPI_STAGING=1 (halo records copied to host buffers for MPI and back, the
+    path of a CUDA device without CUDA-aware MPI) against the default on the CPU backend
+    (MPI reads and writes the solver's buffers; with CUDA, device buffers where the library
+    is CUDA-aware, else staged too): the same bytes travel, so the dam break's frames,
+    probes and diagnostics are bit-identical; the log names each transport."""
+    out = tmp_path / "results.h5"
+    r = run(dam_break_runs["case"], out, 2, env={"HYDROSPH_MPI_STAGING": "1"}, quiet=False)
+    assert r.returncode == 0, r.stderr
+    assert "halo transport staged through host buffers (HYDROSPH_MPI_STAGING=1)" in r.stderr, r.stderr
+    direct = tmp_path / "direct" / "results.h5"
+    direct.parent.mkdir()
+    r = run(dam_break_runs["case"], direct, 2, quiet=False)
+    assert r.returncode == 0, r.stderr
+    if BACKEND == "cpu":
+        assert "halo transport the solver's buffers handed to MPI (host memory)" in r.stderr, r.stderr
+    assert assert_bit_identical(direct, out) == 41
+
+
 def test_overlap_with_two_level_border_is_bit_identical(mpi_solver, tmp_path):
     """Laminar + SPS viscosity with the no-slip wall velocity: a force sum reads the SPS
     stress and wall velocity of its neighbours, themselves neighbour sums, so the halo is

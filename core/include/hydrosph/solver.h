@@ -85,6 +85,8 @@ class Solver {
   virtual size_t bytes_per_particle() const = 0;
   virtual std::string backend() const = 0;
   virtual std::string device() const = 0;
+  // How halo data travel between the ranks (for the log).
+  virtual std::string halo_transport() const = 0;
 };
 
 struct SolverOptions {

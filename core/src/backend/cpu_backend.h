@@ -17,6 +17,7 @@ namespace hydrosph {
 
 struct CpuBackend {
   static constexpr const char* name = "cpu";
+  static constexpr bool host_memory = true;  // its arrays are host memory (MPI takes them as they are)
 
   struct Workspace {
     std::vector<uint32_t> counts;

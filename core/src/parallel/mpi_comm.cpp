@@ -1,6 +1,6 @@
-// MPI_COMM_WORLD behind the Comm interface (Open MPI). Halo data are staged through host
-// buffers; whether the library is CUDA-aware is detected (MPIX_Query_cuda_support) and
-// reported, for the device-buffer path of a later version.
+// MPI_COMM_WORLD behind the Comm interface (Open MPI). The exchanges take the buffers
+// they are given; whether they may be CUDA device memory is asked of the library at run
+// time (MPIX_Query_cuda_support, Open MPI's extension: mpi-ext.h).
 #include <mpi.h>
 #if __has_include(<mpi-ext.h>)
 #include <mpi-ext.h>
@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <stdexcept>
 #include <utility>
 
@@ -21,22 +22,18 @@ void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string("MPI error in ") + what);
 }
 
-// Requests and buffers of an exchange in flight.
+// Requests of an exchange in flight. Should it never be finished (an exception unwinding
+// the step, the job ending: every rank exits or MPI_Abort ends it), the buffers it was
+// given belong to the solver, whose state is abandoned with it.
 struct Pending final : PendingExchange {
-  std::vector<std::vector<char>> out, in;
   std::vector<MPI_Request> req;  // the receives first, then the sends
   std::vector<size_t> recv_of;   // per receive request: its neighbour
-  size_t receives = 0;
-  ~Pending() override {
-    // Never finished: an exception is unwinding the step and the job is ending (every
-    // rank exits or MPI_Abort ends it). MPI may still read and write these buffers, so
-    // they are left to it instead of being freed under it.
-    if (!req.empty()) {
-      (void)new std::vector<std::vector<char>>(std::move(out));
-      (void)new std::vector<std::vector<char>>(std::move(in));
-    }
-  }
+  size_t receives = 0, neighbours = 0;
 };
+
+// MPI counts are int: large messages go in chunks of 1 GiB (messages of one pair and tag
+// arrive in the order they were posted, and both sides cut the same sizes alike).
+constexpr size_t kChunk = size_t(1) << 30;
 
 class MpiComm final : public Comm {
  public:
@@ -51,6 +48,11 @@ class MpiComm final : public Comm {
     MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_RETURN);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
+#if defined(MPIX_CUDA_AWARE_SUPPORT) && MPIX_CUDA_AWARE_SUPPORT
+    // built with CUDA support (Open MPI 4.1 answers how it was built; the solver decides
+    // over all ranks together)
+    cuda_aware_ = MPIX_Query_cuda_support() == 1;
+#endif
   }
   ~MpiComm() override {
     if (owner_) MPI_Finalize();
@@ -82,64 +84,57 @@ class MpiComm final : public Comm {
     check(MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD), "broadcast");
     return v;
   }
-  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks, std::vector<std::vector<char>> out) override {
+  std::vector<size_t> exchange_sizes(const std::vector<int>& ranks, const std::vector<size_t>& out_bytes) override {
     const size_t k = ranks.size();
-    std::vector<uint64_t> size_out(k), size_in(k, 0);
+    std::vector<uint64_t> size_out(out_bytes.begin(), out_bytes.end()), size_in(k, 0);
     std::vector<MPI_Request> req;
     for (size_t q = 0; q < k; ++q) {
-      size_out[q] = out[q].size();
       req.emplace_back();
       check(MPI_Irecv(&size_in[q], 1, MPI_UINT64_T, ranks[q], 4, MPI_COMM_WORLD, &req.back()), "size exchange");
       req.emplace_back();
       check(MPI_Isend(&size_out[q], 1, MPI_UINT64_T, ranks[q], 4, MPI_COMM_WORLD, &req.back()), "size exchange");
     }
     if (!req.empty()) check(MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE), "size exchange");
-    return exchange_finish(exchange_start(ranks, std::move(out), std::vector<size_t>(size_in.begin(), size_in.end())));
+    return std::vector<size_t>(size_in.begin(), size_in.end());
   }
-  std::unique_ptr<PendingExchange> exchange_start(const std::vector<int>& ranks, std::vector<std::vector<char>> out,
-                                                  const std::vector<size_t>& in_bytes) override {
+  std::unique_ptr<PendingExchange> exchange_start(const std::vector<int>& ranks, const std::vector<ConstBytes>& out,
+                                                  const std::vector<Bytes>& in) override {
     const size_t k = ranks.size();
     auto p = std::make_unique<Pending>();
-    p->out = std::move(out);
-    p->in.resize(k);
-    // MPI counts are int: large halos go in chunks of 1 GiB (messages of one pair and tag
-    // arrive in the order they were posted, and both sides cut the same sizes alike)
-    const size_t chunk = size_t(1) << 30;
-    for (size_t q = 0; q < k; ++q) {
-      p->in[q].resize(in_bytes[q]);
-      for (size_t off = 0; off < p->in[q].size(); off += chunk) {
+    p->neighbours = k;
+    for (size_t q = 0; q < k; ++q)
+      for (size_t off = 0; off < in[q].bytes; off += kChunk) {
         p->req.emplace_back();
         p->recv_of.push_back(q);
-        check(MPI_Irecv(p->in[q].data() + off, int(std::min(chunk, p->in[q].size() - off)), MPI_BYTE, ranks[q], 5,
-                        MPI_COMM_WORLD, &p->req.back()),
+        check(MPI_Irecv(static_cast<char*>(in[q].data) + off, int(std::min(kChunk, in[q].bytes - off)), MPI_BYTE,
+                        ranks[q], 5, MPI_COMM_WORLD, &p->req.back()),
               "halo exchange");
       }
-    }
     p->receives = p->req.size();
     for (size_t q = 0; q < k; ++q)
-      for (size_t off = 0; off < p->out[q].size(); off += chunk) {
+      for (size_t off = 0; off < out[q].bytes; off += kChunk) {
         p->req.emplace_back();
-        check(MPI_Isend(p->out[q].data() + off, int(std::min(chunk, p->out[q].size() - off)), MPI_BYTE, ranks[q], 5,
-                        MPI_COMM_WORLD, &p->req.back()),
+        check(MPI_Isend(static_cast<const char*>(out[q].data) + off, int(std::min(kChunk, out[q].bytes - off)),
+                        MPI_BYTE, ranks[q], 5, MPI_COMM_WORLD, &p->req.back()),
               "halo exchange");
       }
     return p;
   }
-  std::vector<std::vector<char>> exchange_finish(std::unique_ptr<PendingExchange> pe) override {
+  std::vector<size_t> exchange_finish(std::unique_ptr<PendingExchange> pe) override {
     Pending& p = static_cast<Pending&>(*pe);
     std::vector<MPI_Status> st(p.req.size());
     if (!p.req.empty()) check(MPI_Waitall(int(p.req.size()), p.req.data(), st.data()), "halo exchange");
     p.req.clear();
     // what actually arrived (a sender short of the announced size leaves the tail unused)
-    std::vector<size_t> got(p.in.size(), 0);
+    std::vector<size_t> got(p.neighbours, 0);
     for (size_t r = 0; r < p.receives; ++r) {
       int n = 0;
       check(MPI_Get_count(&st[r], MPI_BYTE, &n), "halo exchange count");
       got[p.recv_of[r]] += size_t(n);
     }
-    for (size_t q = 0; q < p.in.size(); ++q) p.in[q].resize(got[q]);
-    return std::move(p.in);
+    return got;
   }
+  bool device_memory() const override { return cuda_aware_; }
   std::vector<char> gather(const void* data, size_t bytes) override {
     long long n = (long long)bytes;
     std::vector<long long> sizes(rank_ == 0 ? size_ : 0);
@@ -169,15 +164,13 @@ class MpiComm final : public Comm {
     std::exit(code);
   }
   std::string transport() const override {
-#if defined(MPIX_CUDA_AWARE_SUPPORT)
-    if (MPIX_Query_cuda_support()) return "host-staged (the MPI library is CUDA-aware; device buffers not used yet)";
-#endif
-    return "host-staged (the MPI library is not CUDA-aware)";
+    return cuda_aware_ ? "the MPI library is CUDA-aware" : "the MPI library is not CUDA-aware";
   }
 
  private:
   int rank_ = 0, size_ = 1;
   bool owner_ = false;
+  bool cuda_aware_ = false;  // MPIX_Query_cuda_support() after MPI_Init
 };
 
 }  // namespace

@@ -23,18 +23,20 @@ class SerialComm final : public Comm {
   unsigned bit_or(unsigned v) override { return v; }
   long long exclusive_sum(long long) override { return 0; }
   int broadcast(int v) override { return v; }
-  std::vector<std::vector<char>> exchange(const std::vector<int>& ranks, std::vector<std::vector<char>>) override {
-    return std::vector<std::vector<char>>(ranks.size());  // a lone rank has no neighbours
+  // a lone rank has no neighbours: nothing is sent, nothing arrives
+  std::vector<size_t> exchange_sizes(const std::vector<int>& ranks, const std::vector<size_t>&) override {
+    return std::vector<size_t>(ranks.size(), 0);
   }
-  std::unique_ptr<PendingExchange> exchange_start(const std::vector<int>& ranks, std::vector<std::vector<char>>,
-                                                  const std::vector<size_t>&) override {
+  std::unique_ptr<PendingExchange> exchange_start(const std::vector<int>& ranks, const std::vector<ConstBytes>&,
+                                                  const std::vector<Bytes>&) override {
     auto p = std::make_unique<SerialPending>();
     p->k = ranks.size();
     return p;
   }
-  std::vector<std::vector<char>> exchange_finish(std::unique_ptr<PendingExchange> p) override {
-    return std::vector<std::vector<char>>(static_cast<SerialPending&>(*p).k);
+  std::vector<size_t> exchange_finish(std::unique_ptr<PendingExchange> p) override {
+    return std::vector<size_t>(static_cast<SerialPending&>(*p).k, 0);
   }
+  bool device_memory() const override { return false; }
   std::vector<char> gather(const void* data, size_t bytes) override {
     std::vector<char> v(bytes);
     if (bytes) std::memcpy(v.data(), data, bytes);
@@ -51,6 +53,11 @@ std::unique_ptr<Comm> make_serial_comm() { return std::make_unique<SerialComm>()
 bool overlap_transfers() {
   const char* v = std::getenv("HYDROSPH_MPI_OVERLAP");
   return !(v && std::strcmp(v, "0") == 0);
+}
+
+bool staging_forced() {
+  const char* v = std::getenv("HYDROSPH_MPI_STAGING");
+  return v && std::strcmp(v, "1") == 0;
 }
 
 }  // namespace hydrosph

@@ -95,6 +95,10 @@ class SolverImpl final : public Solver {
     // decided together: the two modes exchange differently (sizes first or known), so a
     // rank whose environment turns the overlap off turns it off on every rank
     overlap_ = multi_ && !comm_->bit_or(overlap_transfers() ? 0u : 1u);
+    // MPI is handed the backend's buffers where they are host memory (the CPU backend) or
+    // where every rank's library reads device memory (CUDA-aware); else, or where
+    // HYDROSPH_MPI_STAGING=1 on any rank, they are staged through host copies
+    direct_halo_ = multi_ && !comm_->bit_or(!staging_forced() && (B::host_memory || comm_->device_memory()) ? 0u : 1u);
     if (multi_) {
       decomp_ = decompose(c);
       neighbours_ = decomp_.neighbours(comm_->rank());
@@ -324,6 +328,14 @@ class SolverImpl final : public Solver {
   size_t bytes_per_particle() const override { return per_particle_bytes(); }
   std::string backend() const override { return B::name; }
   std::string device() const override { return B::device_name(); }
+  std::string halo_transport() const override {
+    if (!multi_) return "none (one rank)";
+    if (direct_halo_)
+      return B::host_memory ? "the solver's buffers handed to MPI (host memory)"
+                            : "device buffers handed to MPI (" + comm_->transport() + ")";
+    if (staging_forced()) return "staged through host buffers (HYDROSPH_MPI_STAGING=1)";
+    return "staged through host buffers (" + comm_->transport() + ")";
+  }
 
  private:
   static size_t per_particle_bytes() { return kDeviceBytesPerParticle; }
@@ -370,6 +382,8 @@ class SolverImpl final : public Solver {
       for (size_t q = 0; q < neighbours_.size(); ++q) send_idx_.push_back(std::make_unique<DeviceArray<B, uint32_t>>());
       n_send_.assign(neighbours_.size(), 0);
       n_from_.assign(neighbours_.size(), 0);
+      records_.resize(neighbours_.size());
+      predicted_.resize(neighbours_.size());
     }
     if (no_slip_) ghost_.allocate(n, tally_);
     if (sps_) tau_.allocate(n, tally_);
@@ -702,37 +716,101 @@ class SolverImpl final : public Solver {
     if (a.size() < std::max<size_t>(n, 1)) a.allocate(std::max<size_t>(2 * n, 64), tally_);
   }
 
-  // The records of rows `idx` (count n) packed on the device, copied into a host buffer.
-  void pack_records(const DeviceArray<B, uint32_t>& idx, uint32_t n, std::vector<char>& out) {
-    out.resize(size_t(n) * sizeof(ParticleRecord));
-    if (!n) return;
-    ensure(rec_dev_, n);
-    B::for_each(n, PackRecords{idx.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), group_.data(), id_.data(),
-                               kind_.data(), rec_dev_.data()});
-    B::to_host(out.data(), rec_dev_.data(), out.size());
+  // The records of rows `idx` (count n) packed on the device into `out`.
+  void pack_records(const DeviceArray<B, uint32_t>& idx, uint32_t n, DeviceArray<B, ParticleRecord>& out) {
+    ensure(out, n);
+    if (n)
+      B::for_each(n, PackRecords{idx.data(), pos_a_.data(), velrho_a_.data(), mass_.data(), group_.data(), id_.data(),
+                                 kind_.data(), out.data()});
   }
 
-  // Appends what each neighbour sent (in neighbour order) as halo rows or owned migrants;
-  // returns false, appending nothing, when it would not fit the capacity.
-  bool append_records(const std::vector<std::vector<char>>& in, bool halo) {
+  // Appends what each neighbour sent (got[q] records in records_.in[q], in neighbour
+  // order) as halo rows or owned migrants; returns false, appending nothing, when it
+  // would not fit the capacity.
+  bool append_records(const std::vector<uint32_t>& got, bool halo) {
     size_t m = 0;
-    for (const auto& v : in) m += v.size() / sizeof(ParticleRecord);
+    for (uint32_t k : got) m += k;
     if (size_t(n_) + m > cap_) {
       over_capacity_ = size_t(n_) + m;
       return false;
     }
-    for (size_t q = 0; q < in.size(); ++q) {
-      const uint32_t k = uint32_t(in[q].size() / sizeof(ParticleRecord));
+    for (size_t q = 0; q < got.size(); ++q) {
+      const uint32_t k = got[q];
       if (halo) n_from_[q] = k;
       if (!k) continue;
-      ensure(rec_dev_, k);
-      B::to_device(rec_dev_.data(), in[q].data(), in[q].size());
-      B::for_each(k, UnpackRecords{rec_dev_.data(), pos_a_.data(), velrho_a_.data(), poscell_.data(), mass_.data(),
-                                   group_.data(), id_.data(), kind_.data(), halo_.data(), flag_.data(), grid_, n_,
-                                   uint8_t(halo ? 1 : 0)});
+      B::for_each(k, UnpackRecords{records_.in[q]->data(), pos_a_.data(), velrho_a_.data(), poscell_.data(),
+                                   mass_.data(), group_.data(), id_.data(), kind_.data(), halo_.data(), flag_.data(),
+                                   grid_, n_, uint8_t(halo ? 1 : 0)});
       n_ += k;
     }
     return true;
+  }
+
+  // Per neighbour, the buffers of one kind of record sent and received: in the backend's
+  // memory, where the kernels pack and unpack them, and in host memory, which MPI reads
+  // and writes where it cannot take the backend's (a CUDA device without CUDA-aware MPI).
+  template <class T>
+  struct Mailbox {
+    std::vector<std::unique_ptr<DeviceArray<B, T>>> out, in;
+    std::vector<std::vector<T>> host_out, host_in;
+    void resize(size_t k) {
+      for (size_t q = out.size(); q < k; ++q) {
+        out.push_back(std::make_unique<DeviceArray<B, T>>());
+        in.push_back(std::make_unique<DeviceArray<B, T>>());
+      }
+      host_out.resize(k);
+      host_in.resize(k);
+    }
+  };
+
+  // Posts the exchange of n_out[q] records of box.out[q] to neighbour q and n_in[q] into
+  // box.in[q] from it: the backend's buffers themselves where MPI takes them
+  // (direct_halo_), else their host copies.
+  template <class T>
+  std::unique_ptr<PendingExchange> post(Mailbox<T>& box, const std::vector<uint32_t>& n_out,
+                                        const std::vector<uint32_t>& n_in) {
+    const size_t k = neighbours_.size();
+    std::vector<ConstBytes> out(k);
+    std::vector<Bytes> in(k);
+    for (size_t q = 0; q < k; ++q) {
+      ensure(*box.in[q], n_in[q]);
+      if (direct_halo_) {
+        out[q] = ConstBytes{box.out[q]->data(), n_out[q] * sizeof(T)};
+        in[q] = Bytes{box.in[q]->data(), n_in[q] * sizeof(T)};
+      } else {
+        box.host_out[q].resize(n_out[q]);
+        if (n_out[q]) box.out[q]->download(box.host_out[q].data(), n_out[q]);
+        box.host_in[q].resize(n_in[q]);
+        out[q] = ConstBytes{box.host_out[q].data(), n_out[q] * sizeof(T)};
+        in[q] = Bytes{box.host_in[q].data(), n_in[q] * sizeof(T)};
+      }
+    }
+    // MPI reads device memory outside the backend's stream: the packing must be done
+    if (direct_halo_) B::synchronize();
+    return comm_->exchange_start(neighbours_, out, in);
+  }
+
+  // Waits for an exchange of post(); the records that arrived from each neighbour, now in
+  // box.in[q].
+  template <class T>
+  std::vector<uint32_t> land(Mailbox<T>& box, std::unique_ptr<PendingExchange> p) {
+    const std::vector<size_t> bytes = comm_->exchange_finish(std::move(p));
+    std::vector<uint32_t> got(bytes.size());
+    for (size_t q = 0; q < bytes.size(); ++q) {
+      got[q] = uint32_t(bytes[q] / sizeof(T));
+      if (!direct_halo_ && got[q]) box.in[q]->upload(box.host_in[q].data(), got[q]);
+    }
+    return got;
+  }
+
+  // A whole exchange of records whose counts the receivers do not know: counts first.
+  std::vector<uint32_t> exchange_records(const std::vector<uint32_t>& n_out) {
+    std::vector<size_t> bytes(n_out.size());
+    for (size_t q = 0; q < n_out.size(); ++q) bytes[q] = n_out[q] * sizeof(ParticleRecord);
+    const std::vector<size_t> in_bytes = comm_->exchange_sizes(neighbours_, bytes);
+    std::vector<uint32_t> n_in(in_bytes.size());
+    for (size_t q = 0; q < n_in.size(); ++q) n_in[q] = uint32_t(in_bytes[q] / sizeof(ParticleRecord));
+    return land(records_, post(records_, n_out, n_in));
   }
 
   // Start of a step: halo rows of the last step and particles whose cell belongs to
@@ -755,24 +833,23 @@ class SolverImpl final : public Solver {
     const bool stray =
         n_ && B::sum(n_, StrayRow{poscell_.data(), halo_.data(), cell_owner_.data(), grid_.ncells, reachable}) > 0;
     // migration: each owned particle whose cell belongs to a neighbour goes there
-    std::vector<std::vector<char>> out(k);
+    std::vector<uint32_t> n_out(k);
     for (size_t q = 0; q < k; ++q) {
-      const uint32_t m = select_for(neighbours_[q], false, sel_idx_);
-      pack_records(sel_idx_, m, out[q]);
+      n_out[q] = select_for(neighbours_[q], false, sel_idx_);
+      pack_records(sel_idx_, n_out[q], *records_.out[q]);
       // after packing: MarkDead touches the sort keys only
-      if (m) B::for_each(m, MarkDead{sel_idx_.data(), nullptr, poscell_.data(), grid_.ncells});
-      deleted_pending_ += m;
+      if (n_out[q]) B::for_each(n_out[q], MarkDead{sel_idx_.data(), nullptr, poscell_.data(), grid_.ncells});
+      deleted_pending_ += n_out[q];
     }
-    bool fits = append_records(comm_->exchange(neighbours_, std::move(out)), false);
-    out.assign(k, {});
+    bool fits = append_records(exchange_records(n_out), false);
     // halo: the rows of my cells that each neighbour needs; theirs to me
     for (size_t q = 0; q < k; ++q) {
       n_send_[q] = select_for(neighbours_[q], true, *send_idx_[q]);
-      pack_records(*send_idx_[q], n_send_[q], out[q]);
+      pack_records(*send_idx_[q], n_send_[q], *records_.out[q]);
     }
     halo_first_ = n_;
-    const std::vector<std::vector<char>> in = comm_->exchange(neighbours_, std::move(out));
-    fits = fits && append_records(in, true);
+    const std::vector<uint32_t> halo_in = exchange_records(n_send_);
+    fits = fits && append_records(halo_in, true);
     n_halo_ = 0;
     for (size_t q = 0; q < k; ++q) n_halo_ += fits ? n_from_[q] : 0;
     const unsigned bad = comm_->bit_or((fits ? 0u : 1u) | (stray ? 2u : 0u));
@@ -804,37 +881,31 @@ class SolverImpl final : public Solver {
 
   // After the predictor: the halo rows get their owners' predicted state (in the order
   // they were appended: neighbour by neighbour).
-  void exchange_predicted() { unpack_predicted(comm_->exchange(neighbours_, pack_predicted())); }
+  void exchange_predicted() { unpack_predicted(land(predicted_, post_predicted())); }
 
-  // The predicted records of the rows each neighbour holds as halo rows, packed on the
-  // device and copied into host buffers.
-  std::vector<std::vector<char>> pack_predicted() {
-    const size_t k = neighbours_.size();
-    std::vector<std::vector<char>> out(k);
-    for (size_t q = 0; q < k; ++q) {
+  // The predicted records of the rows each neighbour holds as halo rows, packed, and
+  // their exchange posted (both sides know the counts: n_send_ and n_from_).
+  std::unique_ptr<PendingExchange> post_predicted() {
+    for (size_t q = 0; q < neighbours_.size(); ++q) {
       const uint32_t n = n_send_[q];
-      out[q].resize(size_t(n) * sizeof(PredictedRecord));
-      if (!n) continue;
-      ensure(pred_dev_, n);
-      B::for_each(n, PackPredicted{send_idx_[q]->data(), poscell_.data(), velrho_b(), pred_dev_.data()});
-      B::to_host(out[q].data(), pred_dev_.data(), out[q].size());
+      ensure(*predicted_.out[q], n);
+      if (n)
+        B::for_each(n, PackPredicted{send_idx_[q]->data(), poscell_.data(), velrho_b(), predicted_.out[q]->data()});
     }
-    return out;
+    return post(predicted_, n_send_, n_from_);
   }
 
-  void unpack_predicted(const std::vector<std::vector<char>>& in) {
+  void unpack_predicted(const std::vector<uint32_t>& got) {
     uint32_t offset = 0;
-    for (size_t q = 0; q < in.size(); ++q) {
-      const uint32_t m = uint32_t(in[q].size() / sizeof(PredictedRecord));
+    for (size_t q = 0; q < got.size(); ++q) {
+      const uint32_t m = got[q];
       if (m != n_from_[q])
         throw std::runtime_error("mpi: halo exchange out of step (" + std::to_string(m) + " predicted records for " +
                                  std::to_string(n_from_[q]) + " halo rows from rank " + std::to_string(neighbours_[q]) +
                                  ")");
-      if (m) {
-        ensure(pred_dev_, m);
-        B::to_device(pred_dev_.data(), in[q].data(), in[q].size());
-        B::for_each(m, UnpackPredicted{pred_dev_.data(), halo_slot_.data() + offset, velrho_b(), poscell_.data()});
-      }
+      if (m)
+        B::for_each(m, UnpackPredicted{predicted_.in[q]->data(), halo_slot_.data() + offset, velrho_b(),
+                                       poscell_.data()});
       offset += m;
     }
   }
@@ -872,11 +943,9 @@ class SolverImpl final : public Solver {
   // same as in one launch over all rows: only the order of the launches differs.
   void forces_overlapping_predicted_exchange() {
     split_rows();
-    std::vector<size_t> in_bytes(neighbours_.size());
-    for (size_t q = 0; q < in_bytes.size(); ++q) in_bytes[q] = size_t(n_from_[q]) * sizeof(PredictedRecord);
-    std::unique_ptr<PendingExchange> pending = comm_->exchange_start(neighbours_, pack_predicted(), in_bytes);
+    std::unique_ptr<PendingExchange> pending = post_predicted();
     forces(velrho_b(), Rows{}, pre_rows_[0], force_rows_[0]);
-    unpack_predicted(comm_->exchange_finish(std::move(pending)));
+    unpack_predicted(land(predicted_, std::move(pending)));
     // the neighbour terms again only where the state has changed since: the halo rows
     forces(velrho_b(), Rows{halo_slot_.data(), n_halo_}, pre_rows_[1], force_rows_[1]);
   }
@@ -973,6 +1042,7 @@ class SolverImpl final : public Solver {
   bool multi_ = false;
   bool overlap_ = false;  // the predicted-state exchange overlaps the force evaluation
   bool dry_skip_ = dry_wall_skip();  // boundary particles without fluid around skip the forces
+  bool direct_halo_ = false;  // MPI reads and writes the backend's halo buffers (no staging)
   Decomposition decomp_;
   std::vector<int> neighbours_;  // ranks sharing halo cells with this one, ascending
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
@@ -986,8 +1056,8 @@ class SolverImpl final : public Solver {
   DeviceArray<B, float4v> normal_by_id_;                             // no_tangential only
   std::vector<std::unique_ptr<DeviceArray<B, uint32_t>>> send_idx_;  // halo rows sent, per neighbour
   DeviceArray<B, uint32_t> sel_idx_, halo_slot_, flag_scratch_;
-  DeviceArray<B, ParticleRecord> rec_dev_;
-  DeviceArray<B, PredictedRecord> pred_dev_;
+  Mailbox<ParticleRecord> records_;  // migrants, then halo rows
+  Mailbox<PredictedRecord> predicted_;
   std::vector<double3v> gauge_host_points_, point_host_points_;
   bool open_ = false;                  // inlets, outlets or sections exist
   uint32_t deleted_pending_ = 0;       // marked deleted, compacted at the next sort
