@@ -12,6 +12,9 @@
 
 #   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off);
 #             MPI_K selects tests (pytest -k), e.g. MPI_K="inlet_and_outlet or restart or killed"
+#   mpica     with .devbuild/ompi-cuda (gpu_prepare.sh ompi-cuda): the solver built against
+#             that CUDA-aware Open MPI, and the MPI tests with the CUDA backend through it
+#             (device buffers handed to MPI; MPICA_K selects tests)  T_MPICA=0 (off)
 #   profile   Nsight Compute on the force kernel, if started before T_PROF=440 s
 # Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
 # had (the device tool brings back at most a few files).
@@ -61,6 +64,21 @@ if [ "${T_MPI:-0}" -gt 0 ]; then
     PYTHONDONTWRITEBYTECODE=1 timeout "$T_MPI" python3 -m pytest -v -p no:cacheprovider ${MPI_K:+-k "$MPI_K"} core/tests/test_mpi.py \
     >"$L/pytest-mpi.txt" 2>&1
   echo "mpi rc $? at $SECONDS s" >>"$L/pytest-mpi.txt"
+fi
+if [ "${T_MPICA:-0}" -gt 0 ] && [ -d .devbuild/ompi-cuda ]; then
+  # the install's paths are /tmp/ompi-cuda (baked into its wrappers and rpath)
+  rm -rf /tmp/ompi-cuda && cp -a .devbuild/ompi-cuda /tmp/ompi-cuda
+  (
+    export PATH=/tmp/ompi-cuda/bin:$PATH OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+    ompi_info --parsable --all | grep -E "built_with_cuda_support:value"
+    cmake -S core -B build/cuda-ompi -DCMAKE_BUILD_TYPE=Release -DHYDROSPH_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 \
+      -DMPI_CXX_COMPILER=/tmp/ompi-cuda/bin/mpicxx -DMPI_C_COMPILER=/tmp/ompi-cuda/bin/mpicc -DHYDROSPH_TESTS=OFF &&
+      cmake --build build/cuda-ompi -j16 --target hydrosph-solve &&
+      PYTHONPATH=/tmp/hydrosph-py HYDROSPH_MPI_BACKEND=cuda HYDROSPH_SOLVER=$here/build/cuda-ompi/hydrosph-solve \
+        HYDROSPH_MPI_EXPECT_TRANSPORT="device buffers handed to MPI" PYTHONDONTWRITEBYTECODE=1 \
+        timeout "$T_MPICA" python3 -m pytest -v -p no:cacheprovider ${MPICA_K:+-k "$MPICA_K"} core/tests/test_mpi.py
+    echo "mpica rc $? at $SECONDS s"
+  ) >"$L/mpica.txt" 2>&1
 fi
 case=/tmp/hydrosph-bench/spheric2_1M.h5
 if [ $SECONDS -lt "${T_PROF:-440}" ] && [ -f $case ]; then

@@ -59,7 +59,7 @@ SortedPoints sorted_points(const CellGrid& g, int dim, int n, unsigned seed) {
     keys[i] = float_as_uint(s.pc[i].w);
   }
   s.start.resize(g.ncells + 1);
-  CpuBackend::for_each(n, CellStartFill{keys.data(), s.start.data(), uint32_t(n), g.ncells});
+  CpuBackend::for_each(g.ncells + 1, CellStartSearch{keys.data(), uint32_t(n), s.start.data()});
   return s;
 }
 
@@ -165,6 +165,27 @@ TEST(CellGrid, NoFlaggedCellMeansNoSuchNeighbour) {
       EXPECT_GT(dry, n / 4);  // the test sees points without flagged cells around
       EXPECT_LT(dry, n);
     }
+}
+
+// The cell table against a count: empty cells at the start, inside and in a long run at
+// the end (as above the water of a tank), and no particles at all.
+TEST(CellGrid, CellStartIsTheExclusivePrefixOfOccupancy) {
+  std::mt19937 rng(3);
+  const uint32_t ncells = 5000;
+  for (uint32_t n : {0u, 1u, 700u}) {
+    std::vector<uint32_t> keys(n);
+    for (auto& k : keys) k = 40 + rng() % 3000;  // cells 0-39 and 3040-4999 empty
+    std::sort(keys.begin(), keys.end());
+    std::vector<uint32_t> start(ncells + 1, 0xffffffffu);
+    CpuBackend::for_each(ncells + 1, CellStartSearch{keys.data(), n, start.data()});
+    std::vector<uint32_t> count(ncells, 0);
+    for (uint32_t k : keys) ++count[k];
+    uint32_t prefix = 0;
+    for (uint32_t c = 0; c <= ncells; ++c) {
+      ASSERT_EQ(start[c], prefix) << "cell " << c << " of " << n << " particles";
+      if (c < ncells) prefix += count[c];
+    }
+  }
 }
 
 TEST(CellGrid, PeriodicCellsDivideThePeriod) {

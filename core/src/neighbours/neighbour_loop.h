@@ -149,19 +149,26 @@ struct CellsHoldingKind {
   }
 };
 
-// Fills cell_start from the sorted cell keys: thread i writes the starts of the cells
-// between the previous particle's cell (exclusive) and its own (inclusive); the last
-// particle also closes the table. Total work O(N + ncells), no atomics.
-struct CellStartFill {
+// cell_start[c] = the first of the n sorted keys that is >= c (a lower bound by binary
+// search; one thread per entry, c = 0..ncells): the exclusive prefix of the cell
+// occupancy. Each entry costs O(log n) and none waits on another: the per-particle fill
+// this replaces (each particle writing the starts of the empty cells before its own) left
+// every run of empty cells to one thread, and the 1 M SPHERIC 2 case has 106,807 empty
+// cells above its walls in one run at the end of the table.
+struct CellStartSearch {
   const uint32_t* keys;
+  uint32_t n;
   uint32_t* cell_start;
-  uint32_t n, ncells;
-  HYDROSPH_HD void operator()(uint32_t i) const {
-    const uint32_t k = keys[i];
-    const uint32_t prev = i == 0 ? 0 : keys[i - 1] + 1;
-    for (uint32_t c = prev; c <= k; ++c) cell_start[c] = i;
-    if (i == n - 1)
-      for (uint32_t c = k + 1; c <= ncells; ++c) cell_start[c] = n;
+  HYDROSPH_HD void operator()(uint32_t c) const {
+    uint32_t lo = 0, hi = n;  // keys[lo - 1] < c <= keys[hi]
+    while (lo < hi) {
+      const uint32_t mid = lo + (hi - lo) / 2;
+      if (keys[mid] < c)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    cell_start[c] = lo;
   }
 };
 

@@ -454,11 +454,7 @@ class SolverImpl final : public Solver {
     }
     n_ -= deleted_pending_;  // the deleted sorted behind the live particles
     deleted_pending_ = 0;
-    if (n_ == 0) {
-      B::fill_zero(cell_start_.data(), (size_t(grid_.ncells) + 1) * sizeof(uint32_t));
-    } else {
-      B::for_each(n_, CellStartFill{keys_.data(), cell_start_.data(), n_, grid_.ncells});
-    }
+    B::for_each(grid_.ncells + 1, CellStartSearch{keys_.data(), n_, cell_start_.data()});
     if (dry_skip_)
       B::for_each(grid_.ncells, CellsHoldingKind{cell_start_.data(), kind_.data(), kFluid, fluid_cells_.data()});
   }
