@@ -66,8 +66,8 @@ class Comm {
   virtual std::vector<char> gather(const void* data, size_t bytes) = 0;
   // Ends every rank of the job with this exit code (a failure seen by one rank only).
   [[noreturn]] virtual void abort(int code) = 0;
-  // How halo data travel, for the log: device buffers handed to a CUDA-aware MPI, or
-  // staged through host buffers (and why).
+  // What the library can take, for the log's halo transport line: whether it is
+  // CUDA-aware (the solver names the path it chose, Solver::halo_transport).
   virtual std::string transport() const = 0;
 };
 

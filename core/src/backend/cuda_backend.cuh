@@ -74,7 +74,7 @@ struct NanMax {
 
 struct CudaBackend {
   static constexpr const char* name = "cuda";
-  static constexpr bool host_memory = false;  // its arrays are host memory (MPI takes them as they are)
+  static constexpr bool host_memory = false;  // device memory: MPI takes it only where CUDA-aware
   // Threads per block of every for_each launch: 128 (the force kernel's 55 registers allow
   // 9 such blocks, 56 % occupancy, per SM). HYDROSPH_CUDA_BLOCK = 32..1024, a multiple of 32,
   // overrides it for benchmarks; the kernels' code does not depend on it.
