@@ -15,7 +15,8 @@
 #   mpica     with .devbuild/ompi-cuda (gpu_prepare.sh ompi-cuda): the solver built against
 #             that CUDA-aware Open MPI, and the MPI tests with the CUDA backend through it
 #             (device buffers handed to MPI; MPICA_K selects tests)  T_MPICA=0 (off)
-#   profile   Nsight Compute on the force kernel, if started before T_PROF=440 s
+#   profile   Nsight Compute on the force kernel and on each build's cell-table fill, if
+#             started before T_PROF=440 s
 # Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
 # had (the device tool brings back at most a few files).
 set -u
@@ -86,6 +87,16 @@ if [ $SECONDS -lt "${T_PROF:-440}" ] && [ -f $case ]; then
     --section SpeedOfLight --section Occupancy --section WarpStateStats --section InstructionStats \
     --metrics smsp__thread_inst_executed_per_inst_executed.ratio,smsp__inst_executed.sum \
     build/cuda/hydrosph-solve $case -o /tmp/prof/results.h5 --backend cuda --max-steps 15 --quiet >"$L/ncu.txt" 2>&1
+  # the cell-table fill of each build (CellStartSearch, or the per-particle CellStartFill
+  # of builds before fc369c4): its duration per sort
+  for v in tree "${names[@]}"; do
+    s=build/cuda/hydrosph-solve
+    [ "$v" != tree ] && s=/tmp/ab/$v/hydrosph-solve
+    [ -x "$s" ] || continue
+    timeout 40 ncu --kernel-name-base mangled --kernel-name regex:CellStart --launch-skip 5 --launch-count 1 \
+      --section SpeedOfLight "$s" $case -o /tmp/prof/results.h5 --backend cuda --max-steps 8 --quiet \
+      >"$L/ncu-cellstart-$v.txt" 2>&1
+  done
 fi
 echo "end at $SECONDS s" >>"$L/ab.txt"
 kill "$tarpid"
