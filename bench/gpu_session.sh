@@ -70,7 +70,8 @@ if [ "${T_MPICA:-0}" -gt 0 ] && [ -d .devbuild/ompi-cuda ]; then
   # the install's paths are /tmp/ompi-cuda (baked into its wrappers and rpath)
   rm -rf /tmp/ompi-cuda && cp -a .devbuild/ompi-cuda /tmp/ompi-cuda
   (
-    export PATH=/tmp/ompi-cuda/bin:$PATH OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+    export PATH=/tmp/ompi-cuda/bin:$PATH LD_LIBRARY_PATH=/tmp/ompi-cuda/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH} \
+      OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
     ompi_info --parsable --all | grep -E "built_with_cuda_support:value"
     cmake -S core -B build/cuda-ompi -DCMAKE_BUILD_TYPE=Release -DHYDROSPH_CUDA=ON -DCMAKE_CUDA_ARCHITECTURES=90 \
       -DMPI_CXX_COMPILER=/tmp/ompi-cuda/bin/mpicxx -DMPI_C_COMPILER=/tmp/ompi-cuda/bin/mpicc -DHYDROSPH_TESTS=OFF &&
