@@ -8,7 +8,7 @@
 #   ab        .devbuild/ab/* (built meanwhile, niced) and the tree, spheric2_1M, alternated
 #             REPEAT=2 times, until T_AB=420 s into the call; VARIANTS adds runs of the
 #             tree's build with an environment, e.g.
-#             VARIANTS="dry:HYDROSPH_DRY_WALL_SKIP=1 b256:HYDROSPH_CUDA_BLOCK=256"
+#             VARIANTS="nodry:HYDROSPH_DRY_WALL_SKIP=0 b256:HYDROSPH_CUDA_BLOCK=256"
 
 #   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off);
 #             MPI_K selects tests (pytest -k), e.g. MPI_K="inlet_and_outlet or restart or killed"

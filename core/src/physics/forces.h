@@ -64,7 +64,8 @@ struct ForcesArgs {
   const int32_t* id = nullptr;
   // per cell: 1 where it holds a fluid particle (CellsHoldingKind), or nullptr. A boundary
   // particle with no fluid in its stencil ("dry") then skips its neighbour loop, whose
-  // every pair would be a boundary-boundary pair (HYDROSPH_DRY_WALL_SKIP=1, grid_setup.h)
+  // every pair would be a boundary-boundary pair (the default; HYDROSPH_DRY_WALL_SKIP=0
+  // passes nullptr, grid_setup.h)
   const uint8_t* fluid_cells = nullptr;
 };
 

@@ -28,7 +28,8 @@ constexpr size_t kDeviceBytesPerParticle = 2 * 24 + 4 * 16 + 8 + 2 + 12 + 16;
 // instead of 9 and a table 8 times larger), which won only 8 % on the 2-core CPU.
 // HYDROSPH_CELLS_PER_SUPPORT=1|2|2x overrides (benchmarks); 2x = cells of h along x and
 // of 2h across: still 9 row ranges per particle in 3D (3 in 2D), each 5 cells of h long, so
-// the candidates drop to 5/6 (not yet measured on a GPU).
+// the candidates drop to 5/6 (measured on an H100: 9 % slower than cells of 2h,
+// docs/benchmarks.md, fourth session).
 struct CellsPerSupport {
   int x = 1, yz = 1;
 };
