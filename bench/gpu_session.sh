@@ -9,14 +9,13 @@
 #             REPEAT=2 times, until T_AB=420 s into the call; VARIANTS adds runs of the
 #             tree's build with an environment, e.g.
 #             VARIANTS="nodry:HYDROSPH_DRY_WALL_SKIP=0 b256:HYDROSPH_CUDA_BLOCK=256"
-
+#   profile   Nsight Compute on the force kernel and on each build's cell-table fill, if
+#             started before T_PROF=440 s
 #   mpi       MPI tests with the CUDA backend (ranks share the GPU; ~15 s a test)  T_MPI=0 (off);
 #             MPI_K selects tests (pytest -k), e.g. MPI_K="inlet_and_outlet or restart or killed"
 #   mpica     with .devbuild/ompi-cuda (gpu_prepare.sh ompi-cuda): the solver built against
 #             that CUDA-aware Open MPI, and the MPI tests with the CUDA backend through it
 #             (device buffers handed to MPI; MPICA_K selects tests)  T_MPICA=0 (off)
-#   profile   Nsight Compute on the force kernel and on each build's cell-table fill, if
-#             started before T_PROF=440 s
 # Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
 # had (the device tool brings back at most a few files).
 set -u
@@ -59,6 +58,23 @@ for ((k = 0; k < ${REPEAT:-2}; ++k)); do
   done
 done
 echo "ab end at $SECONDS s" >>"$L/ab.txt"
+case=/tmp/hydrosph-bench/spheric2_1M.h5
+if [ $SECONDS -lt "${T_PROF:-440}" ] && [ -f $case ]; then
+  timeout 60 ncu --kernel-name-base mangled --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
+    --section SpeedOfLight --section Occupancy --section WarpStateStats --section InstructionStats \
+    --metrics smsp__thread_inst_executed_per_inst_executed.ratio,smsp__inst_executed.sum \
+    build/cuda/hydrosph-solve $case -o /tmp/prof/results.h5 --backend cuda --max-steps 15 --quiet >"$L/ncu.txt" 2>&1
+  # the cell-table fill of each build (CellStartSearch, or the per-particle CellStartFill
+  # of builds before fc369c4): its duration per sort
+  for v in tree "${names[@]}"; do
+    s=build/cuda/hydrosph-solve
+    [ "$v" != tree ] && s=/tmp/ab/$v/hydrosph-solve
+    [ -x "$s" ] || continue
+    timeout 40 ncu --kernel-name-base mangled --kernel-name regex:CellStart --launch-skip 5 --launch-count 1 \
+      --section SpeedOfLight "$s" $case -o /tmp/prof/results.h5 --backend cuda --max-steps 8 --quiet \
+      >"$L/ncu-cellstart-$v.txt" 2>&1
+  done
+fi
 if [ "${T_MPI:-0}" -gt 0 ]; then
   export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
   PYTHONPATH=/tmp/hydrosph-py HYDROSPH_MPI_BACKEND=cuda HYDROSPH_SOLVER=$here/build/cuda/hydrosph-solve \
@@ -81,23 +97,6 @@ if [ "${T_MPICA:-0}" -gt 0 ] && [ -d .devbuild/ompi-cuda ]; then
         timeout "$T_MPICA" python3 -m pytest -v -p no:cacheprovider ${MPICA_K:+-k "$MPICA_K"} core/tests/test_mpi.py
     echo "mpica rc $? at $SECONDS s"
   ) >"$L/mpica.txt" 2>&1
-fi
-case=/tmp/hydrosph-bench/spheric2_1M.h5
-if [ $SECONDS -lt "${T_PROF:-440}" ] && [ -f $case ]; then
-  timeout 60 ncu --kernel-name-base mangled --kernel-name regex:ForcesEvaluator --launch-skip 20 --launch-count 1 \
-    --section SpeedOfLight --section Occupancy --section WarpStateStats --section InstructionStats \
-    --metrics smsp__thread_inst_executed_per_inst_executed.ratio,smsp__inst_executed.sum \
-    build/cuda/hydrosph-solve $case -o /tmp/prof/results.h5 --backend cuda --max-steps 15 --quiet >"$L/ncu.txt" 2>&1
-  # the cell-table fill of each build (CellStartSearch, or the per-particle CellStartFill
-  # of builds before fc369c4): its duration per sort
-  for v in tree "${names[@]}"; do
-    s=build/cuda/hydrosph-solve
-    [ "$v" != tree ] && s=/tmp/ab/$v/hydrosph-solve
-    [ -x "$s" ] || continue
-    timeout 40 ncu --kernel-name-base mangled --kernel-name regex:CellStart --launch-skip 5 --launch-count 1 \
-      --section SpeedOfLight "$s" $case -o /tmp/prof/results.h5 --backend cuda --max-steps 8 --quiet \
-      >"$L/ncu-cellstart-$v.txt" 2>&1
-  done
 fi
 echo "end at $SECONDS s" >>"$L/ab.txt"
 kill "$tarpid"
