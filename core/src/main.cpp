@@ -124,8 +124,8 @@ int main(int argc, char** argv) {
                      solver->halo_transport().c_str());
         std::fprintf(stderr, "hydrosph-solve: %s\n",
                      overlap_transfers()
-                         ? "transfers overlap computation: interior forces while the predicted halo state "
-                           "travels (HYDROSPH_MPI_OVERLAP=0 turns it off)"
+                         ? "transfers overlap computation: the sort while the halo rows travel, interior "
+                           "forces while their predicted state travels (HYDROSPH_MPI_OVERLAP=0 turns it off)"
                          : "transfers do not overlap computation (HYDROSPH_MPI_OVERLAP=0)");
       }
       else if (d.present())

@@ -188,6 +188,38 @@ TEST(CellGrid, CellStartIsTheExclusivePrefixOfOccupancy) {
   }
 }
 
+// The overlapped sort of an MPI step (solver_impl.h, exchange_and_sort): owned rows sorted,
+// halo rows sorted apart, the two runs merged. That must be the permutation of one stable
+// sort of all rows, ties included (bit-identical results with the overlap on and off).
+TEST(CellGrid, SortedRunsMergedEqualOneStableSort) {
+  std::mt19937 rng(5);
+  for (uint32_t owned : {0u, 1u, 900u})
+    for (uint32_t halo : {0u, 1u, 130u}) {
+      const uint32_t n = owned + halo, ncells = 60;  // few cells: many equal keys
+      std::vector<uint32_t> key(n);
+      for (auto& k : key) k = rng() % (ncells + 1);  // key ncells: deleted rows
+      std::vector<uint32_t> k1(key.begin(), key.begin() + owned), v1(owned), k2(key.begin() + owned, key.end()),
+          v2(halo), spare_k(n), spare_v(n);
+      for (uint32_t i = 0; i < owned; ++i) v1[i] = i;
+      for (uint32_t i = 0; i < halo; ++i) v2[i] = owned + i;
+      CpuBackend::Workspace ws;
+      uint32_t *a = k1.data(), *b = v1.data(), *c = spare_k.data(), *d = spare_v.data();
+      CpuBackend::sort_pairs(a, b, c, d, owned, ncells + 1, ws);
+      std::vector<uint32_t> k1s(a, a + owned), v1s(b, b + owned);
+      a = k2.data(), b = v2.data(), c = spare_k.data(), d = spare_v.data();
+      CpuBackend::sort_pairs(a, b, c, d, halo, ncells + 1, ws);
+      std::vector<uint32_t> k2s(a, a + halo), v2s(b, b + halo), ko(n), vo(n);
+      CpuBackend::merge_pairs(k1s.data(), v1s.data(), owned, k2s.data(), v2s.data(), halo, ko.data(), vo.data());
+      std::vector<uint32_t> expect(n);
+      for (uint32_t i = 0; i < n; ++i) expect[i] = i;
+      std::stable_sort(expect.begin(), expect.end(), [&](uint32_t x, uint32_t y) { return key[x] < key[y]; });
+      for (uint32_t i = 0; i < n; ++i) {
+        ASSERT_EQ(vo[i], expect[i]) << "row " << i << " of " << owned << " + " << halo;
+        ASSERT_EQ(ko[i], key[expect[i]]);
+      }
+    }
+}
+
 TEST(CellGrid, PeriodicCellsDivideThePeriod) {
   CaseConfig c;
   c.dimension = 2;

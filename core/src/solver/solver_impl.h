@@ -49,13 +49,16 @@ struct Gather {
   HYDROSPH_HD void operator()(uint32_t i) const { out[i] = in[perm[i]]; }
 };
 
+// The sort keys and the identity permutation of rows [first, first + count).
 struct ExtractKeys {
   const float4v* poscell;
   uint32_t* keys;
   uint32_t* perm;
+  uint32_t first;
   HYDROSPH_HD void operator()(uint32_t i) const {
-    keys[i] = float_as_uint(poscell[i].w);
-    perm[i] = i;
+    const uint32_t r = first + i;
+    keys[r] = float_as_uint(poscell[r].w);
+    perm[r] = r;
   }
 };
 
@@ -226,9 +229,7 @@ class SolverImpl final : public Solver {
   }
 
   void step(ProbeSample* sample) override {
-    if (multi_) exchange_begin();
-    sort_by_cell();
-    if (multi_) exchange_map();
+    exchange_and_sort();
     forces(velrho_a_.data());
     const double dt_star = time_step();
     if (sample) *sample = sample_probes();
@@ -270,9 +271,7 @@ class SolverImpl final : public Solver {
   }
 
   ProbeSample sample_now() override {
-    if (multi_) exchange_begin();
-    sort_by_cell();
-    if (multi_) exchange_map();
+    exchange_and_sort();
     forces(velrho_a_.data());
     const double dt = time_step();
     ProbeSample s = sample_probes();
@@ -426,11 +425,54 @@ class SolverImpl final : public Solver {
     nplanes_ = uint32_t(v.size());
   }
 
+  // deleted particles carry the key ncells: one more key value when zones exist
+  uint32_t sort_key_count() const { return open_ || multi_ ? grid_.ncells + 1 : grid_.ncells; }
+
   void sort_by_cell() {
-    B::for_each(n_, ExtractKeys{poscell_.data(), keys_.data(), perm_.data()});
-    // deleted particles carry the key ncells: one more key value when zones exist
-    B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), n_,
-                  open_ || multi_ ? grid_.ncells + 1 : grid_.ncells, ws_);
+    B::for_each(n_, ExtractKeys{poscell_.data(), keys_.data(), perm_.data(), 0});
+    B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), n_, sort_key_count(), ws_);
+    reorder_sorted();
+  }
+
+  // The start of a step: under MPI the exchange of migrants and halo rows, and the sort
+  // by cell. With the overlap on, the halo rows travel while the owned rows (migrants
+  // included) are sorted; the halo rows, once landed, are sorted apart and merged in
+  // behind each cell's owned rows. A stable sort of all rows puts them in that very order
+  // (owned rows come before the appended halo rows, and ties keep row order), so the two
+  // paths give the same permutation and bit-identical results (test_mpi.py's
+  // test_overlap_is_bit_identical runs both).
+  void exchange_and_sort() {
+    if (!multi_) return sort_by_cell();
+    if (!overlap_) {
+      exchange_begin();
+      sort_by_cell();
+      exchange_map();
+      return;
+    }
+    std::unique_ptr<PendingExchange> halo = exchange_begin_post();
+    const uint32_t owned = n_;
+    B::for_each(owned, ExtractKeys{poscell_.data(), keys_.data(), perm_.data(), 0});
+    B::sort_pairs(keys_.ptr(), perm_.ptr(), keys_alt_.ptr(), perm_alt_.ptr(), owned, sort_key_count(), ws_);
+    exchange_begin_land(std::move(halo));  // appends the halo rows as rows [owned, n_)
+    // the halo rows' keys into the spare arrays (free past `owned`), sorted there with
+    // keys_/perm_ past `owned` as the sort's spares, then both runs merged into the spares
+    const uint32_t m = n_ - owned;
+    uint32_t *k = keys_alt_.data() + owned, *v = perm_alt_.data() + owned;
+    uint32_t *k_spare = keys_.data() + owned, *v_spare = perm_.data() + owned;
+    if (m) {
+      B::for_each(m, ExtractKeys{poscell_.data(), keys_alt_.data(), perm_alt_.data(), owned});
+      B::sort_pairs(k, v, k_spare, v_spare, m, sort_key_count(), ws_);
+    }
+    B::merge_pairs(keys_.data(), perm_.data(), owned, k, v, m, keys_alt_.data(), perm_alt_.data());
+    keys_.swap(keys_alt_);
+    perm_.swap(perm_alt_);
+    reorder_sorted();
+    exchange_map();
+  }
+
+  // The particle arrays gathered into the order of perm_ (rows [0, n_) sorted by cell),
+  // the deleted rows dropped from the end, the cell table rebuilt.
+  void reorder_sorted() {
     sorted_rows_ = n_;
     const uint32_t* perm = perm_.data();
     B::for_each(n_, Gather<double3v>{pos_spare_.data(), pos_a_.data(), perm});
@@ -799,21 +841,25 @@ class SolverImpl final : public Solver {
     return got;
   }
 
-  // A whole exchange of records whose counts the receivers do not know: counts first.
-  std::vector<uint32_t> exchange_records(const std::vector<uint32_t>& n_out) {
+  // An exchange of records whose counts the receivers do not know: the counts first (a
+  // blocking exchange of one word per neighbour), then the records, posted.
+  std::unique_ptr<PendingExchange> post_records(const std::vector<uint32_t>& n_out) {
     std::vector<size_t> bytes(n_out.size());
     for (size_t q = 0; q < n_out.size(); ++q) bytes[q] = n_out[q] * sizeof(ParticleRecord);
     const std::vector<size_t> in_bytes = comm_->exchange_sizes(neighbours_, bytes);
     std::vector<uint32_t> n_in(in_bytes.size());
     for (size_t q = 0; q < n_in.size(); ++q) n_in[q] = uint32_t(in_bytes[q] / sizeof(ParticleRecord));
-    return land(records_, post(records_, n_out, n_in));
+    return post(records_, n_out, n_in);
   }
 
   // Start of a step: halo rows of the last step and particles whose cell belongs to
   // another rank go (marked deleted), migrants arrive, fresh halo rows are appended. The
   // failures (a rank over its capacity, a particle beyond every neighbour) are decided
   // together in one reduction, so that every rank stops the same way.
-  void exchange_begin() {
+  void exchange_begin() { exchange_begin_land(exchange_begin_post()); }
+
+  // Up to the halo rows' exchange, posted: exchange_begin_land() waits for it.
+  std::unique_ptr<PendingExchange> exchange_begin_post() {
     const size_t k = neighbours_.size();
     ensure(flag_scratch_, 1);
     over_capacity_ = 0;
@@ -826,8 +872,7 @@ class SolverImpl final : public Solver {
     // neighbour's; anything else means the state blew up
     uint64_t reachable = uint64_t(1) << comm_->rank();
     for (int q : neighbours_) reachable |= uint64_t(1) << q;
-    const bool stray =
-        n_ && B::sum(n_, StrayRow{poscell_.data(), halo_.data(), cell_owner_.data(), grid_.ncells, reachable}) > 0;
+    stray_ = n_ && B::sum(n_, StrayRow{poscell_.data(), halo_.data(), cell_owner_.data(), grid_.ncells, reachable}) > 0;
     // migration: each owned particle whose cell belongs to a neighbour goes there
     std::vector<uint32_t> n_out(k);
     for (size_t q = 0; q < k; ++q) {
@@ -837,18 +882,24 @@ class SolverImpl final : public Solver {
       if (n_out[q]) B::for_each(n_out[q], MarkDead{sel_idx_.data(), nullptr, poscell_.data(), grid_.ncells});
       deleted_pending_ += n_out[q];
     }
-    bool fits = append_records(exchange_records(n_out), false);
+    migrants_fit_ = append_records(land(records_, post_records(n_out)), false);
     // halo: the rows of my cells that each neighbour needs; theirs to me
     for (size_t q = 0; q < k; ++q) {
       n_send_[q] = select_for(neighbours_[q], true, *send_idx_[q]);
       pack_records(*send_idx_[q], n_send_[q], *records_.out[q]);
     }
     halo_first_ = n_;
-    const std::vector<uint32_t> halo_in = exchange_records(n_send_);
-    fits = fits && append_records(halo_in, true);
+    return post_records(n_send_);
+  }
+
+  // The halo rows of exchange_begin_post() appended; the failures decided.
+  void exchange_begin_land(std::unique_ptr<PendingExchange> halo) {
+    const size_t k = neighbours_.size();
+    const std::vector<uint32_t> halo_in = land(records_, std::move(halo));
+    const bool fits = migrants_fit_ && append_records(halo_in, true);
     n_halo_ = 0;
     for (size_t q = 0; q < k; ++q) n_halo_ += fits ? n_from_[q] : 0;
-    const unsigned bad = comm_->bit_or((fits ? 0u : 1u) | (stray ? 2u : 0u));
+    const unsigned bad = comm_->bit_or((fits ? 0u : 1u) | (stray_ ? 2u : 0u));
     if (bad & 2u)
       throw CapacityError("mpi: a particle moved more than the " + std::to_string(decomp_.halo) +
                           " halo cell(s) in one step, beyond every neighbouring rank (the state blew up)");
@@ -1036,7 +1087,7 @@ class SolverImpl final : public Solver {
   std::unique_ptr<Comm> own_comm_;
   Comm* comm_ = nullptr;
   bool multi_ = false;
-  bool overlap_ = false;  // the predicted-state exchange overlaps the force evaluation
+  bool overlap_ = false;  // transfers overlap computation: the sort, the interior forces
   bool dry_skip_ = dry_wall_skip();  // boundary particles without fluid around skip the forces
   bool direct_halo_ = false;  // MPI reads and writes the backend's halo buffers (no staging)
   Decomposition decomp_;
@@ -1044,6 +1095,7 @@ class SolverImpl final : public Solver {
   uint32_t n_halo_ = 0, halo_first_ = 0, sorted_rows_ = 0;
   std::vector<uint32_t> n_send_, n_from_;  // halo rows sent to / received from each neighbour
   size_t over_capacity_ = 0;               // rows a failed append would have needed
+  bool migrants_fit_ = true, stray_ = false;  // exchange_begin_post's findings, for _land
   DeviceArray<B, uint8_t> halo_, halo_spare_, cell_owner_;
   DeviceArray<B, uint8_t> cell_border_;  // border_cells bits, overlap only
   DeviceArray<B, uint8_t> fluid_cells_;  // CellsHoldingKind of the fluid, dry_skip_ only
