@@ -7,6 +7,7 @@
 #   bash bench/gpu_check.sh spheric2_1M 300 fishchan
 # mpi: after the benchmark, the MPI tests with the CUDA backend (ranks sharing the GPU) and
 # the decomposition overhead (bench/mpi_overhead.sh, 2 ranks, overlap on and off).
+# CHECK_PYTEST=0 skips the core physics tests (for a call that checks an MPI-only change).
 # Logs go to $OUT (or build/gpu-logs). GoogleTest comes from .devbuild/googletest (a copy
 # of Debian's /usr/src/googletest, carried along) where the machine has none.
 set -uo pipefail
@@ -38,6 +39,7 @@ tail -5 "$out/build.txt"
 echo "== ctest (CPU and CUDA backends)"
 (cd build/cuda && ctest --output-on-failure -j4 2>&1) | tee "$out/ctest.txt" | tail -6
 echo "== physics tests with the CUDA backend (auto picks the GPU; the MPI tests follow in mode mpi)"
+[ "${CHECK_PYTEST:-1}" = 0 ] && echo "skipped (CHECK_PYTEST=0)" ||
 HYDROSPH_SHARED_DATA=${HYDROSPH_SHARED_DATA:-$PWD/.devbuild/data} HYDROSPH_SOLVER=$PWD/build/cuda/hydrosph-solve PYTHONDONTWRITEBYTECODE=1 \
   python3 -m pytest -q -p no:cacheprovider --continue-on-collection-errors --ignore=core/tests/test_mpi.py core/tests 2>&1 | tee "$out/pytest.txt" | tail -8
 echo "== benchmark"
