@@ -209,7 +209,8 @@ TEST(CellGrid, SortedRunsMergedEqualOneStableSort) {
       a = k2.data(), b = v2.data(), c = spare_k.data(), d = spare_v.data();
       CpuBackend::sort_pairs(a, b, c, d, halo, ncells + 1, ws);
       std::vector<uint32_t> k2s(a, a + halo), v2s(b, b + halo), ko(n), vo(n);
-      CpuBackend::merge_pairs(k1s.data(), v1s.data(), owned, k2s.data(), v2s.data(), halo, ko.data(), vo.data());
+      CpuBackend::for_each(n, MergeSortedRuns{k1s.data(), v1s.data(), owned, k2s.data(), v2s.data(), halo, ko.data(),
+                                              vo.data()});
       std::vector<uint32_t> expect(n);
       for (uint32_t i = 0; i < n; ++i) expect[i] = i;
       std::stable_sort(expect.begin(), expect.end(), [&](uint32_t x, uint32_t y) { return key[x] < key[y]; });

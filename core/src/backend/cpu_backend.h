@@ -64,18 +64,6 @@ struct CpuBackend {
     std::swap(vals, vals_alt);
   }
 
-  // Merges two key-sorted (key, value) runs into out; stable, and where keys are equal the
-  // first run's pairs come first (as std::merge). Sequential: O(n1 + n2).
-  static void merge_pairs(const uint32_t* keys1, const uint32_t* vals1, uint32_t n1, const uint32_t* keys2,
-                          const uint32_t* vals2, uint32_t n2, uint32_t* keys_out, uint32_t* vals_out) {
-    uint32_t i = 0, j = 0, k = 0;
-    while (i < n1 || j < n2) {
-      const bool second = j < n2 && (i == n1 || keys2[j] < keys1[i]);
-      keys_out[k] = second ? keys2[j] : keys1[i];
-      vals_out[k++] = second ? vals2[j++] : vals1[i++];
-    }
-  }
-
   // Exclusive prefix sum of 0/1 flags (spawn slots of the inlets); the total goes to
   // *total. Sequential: it runs only for cases with inlets, once per step, O(N) adds.
   static void exclusive_scan(const uint32_t* in, uint32_t* out, uint32_t n, uint32_t* total, Workspace&) {

@@ -7,7 +7,6 @@
 #include <thrust/execution_policy.h>
 #include <thrust/functional.h>
 #include <thrust/iterator/counting_iterator.h>
-#include <thrust/merge.h>
 #include <thrust/transform_reduce.h>
 
 #include <cstdlib>
@@ -144,14 +143,6 @@ struct CudaBackend {
                "radix sort");
     std::swap(keys, keys_alt);
     std::swap(vals, vals_alt);
-  }
-
-  // Merges two key-sorted (key, value) runs into out; stable, and where keys are equal the
-  // first run's pairs come first (thrust::merge_by_key; CUB's DeviceMerge is unstable).
-  static void merge_pairs(const uint32_t* keys1, const uint32_t* vals1, uint32_t n1, const uint32_t* keys2,
-                          const uint32_t* vals2, uint32_t n2, uint32_t* keys_out, uint32_t* vals_out) {
-    thrust::merge_by_key(thrust::device, keys1, keys1 + n1, keys2, keys2 + n2, vals1, vals2, keys_out, vals_out);
-    cuda_check(cudaGetLastError(), "merge");
   }
 
   // Exclusive prefix sum of 0/1 flags (CUB, deterministic); the total is written to the

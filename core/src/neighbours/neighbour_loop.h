@@ -149,6 +149,20 @@ struct CellsHoldingKind {
   }
 };
 
+// The number of the n sorted keys below c (strict = true) or not above c: the lower or
+// upper bound, by binary search.
+HYDROSPH_HD uint32_t count_sorted_keys_before(const uint32_t* keys, uint32_t n, uint32_t c, bool strict) {
+  uint32_t lo = 0, hi = n;
+  while (lo < hi) {
+    const uint32_t mid = lo + (hi - lo) / 2;
+    if (strict ? keys[mid] < c : keys[mid] <= c)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
+  return lo;
+}
+
 // cell_start[c] = the first of the n sorted keys that is >= c (a lower bound by binary
 // search; one thread per entry, c = 0..ncells): the exclusive prefix of the cell
 // occupancy. Each entry costs O(log n) and none waits on another: the per-particle fill
@@ -159,16 +173,29 @@ struct CellStartSearch {
   const uint32_t* keys;
   uint32_t n;
   uint32_t* cell_start;
-  HYDROSPH_HD void operator()(uint32_t c) const {
-    uint32_t lo = 0, hi = n;  // keys[lo - 1] < c <= keys[hi]
-    while (lo < hi) {
-      const uint32_t mid = lo + (hi - lo) / 2;
-      if (keys[mid] < c)
-        lo = mid + 1;
-      else
-        hi = mid;
-    }
-    cell_start[c] = lo;
+  HYDROSPH_HD void operator()(uint32_t c) const { cell_start[c] = count_sorted_keys_before(keys, n, c, true); }
+};
+
+// Two key-sorted runs of (key, value) pairs, a then b, merged into out, one item per pair
+// (items 0..na+nb-1): pair i of a lands at i + (keys of b below its key), pair j of b at
+// j + (keys of a not above its key), so on equal keys a's pairs come first and each run
+// keeps its order, which is the order a stable sort of a followed by b gives. Every
+// position is computed independently (O(log) each, no temporary storage), and the same
+// code runs on both backends.
+struct MergeSortedRuns {
+  const uint32_t *keys_a, *vals_a;
+  uint32_t na;
+  const uint32_t *keys_b, *vals_b;
+  uint32_t nb;
+  uint32_t *keys_out, *vals_out;
+  HYDROSPH_HD void operator()(uint32_t t) const {
+    const bool in_a = t < na;
+    const uint32_t i = in_a ? t : t - na;
+    const uint32_t key = in_a ? keys_a[i] : keys_b[i];
+    const uint32_t at = i + (in_a ? count_sorted_keys_before(keys_b, nb, key, true)
+                                  : count_sorted_keys_before(keys_a, na, key, false));
+    keys_out[at] = key;
+    vals_out[at] = in_a ? vals_a[i] : vals_b[i];
   }
 };
 
