@@ -42,9 +42,14 @@ struct CpuBackend {
 
   template <class F>
   static void for_each(uint32_t n, const F& f) {
-    // Static schedule: each thread gets a fixed block of the cell-sorted particles, so a
-    // thread's neighbours are mostly its own (cache locality) and runs are repeatable.
-#pragma omp parallel for schedule(static) if (n >= kParallelFrom)
+    // Blocks of 1024 consecutive cell-sorted particles handed out as threads come free: a
+    // block's neighbours are mostly its own (cache locality), and the cost per particle,
+    // which varies along the sorted order (the dry walls above the water skip their loop),
+    // does not leave one thread the expensive half (a static split ran the SPHERIC 2 case
+    // at 140 k 12 % slower on 2 threads, docs/benchmarks.md). Each i writes only its own
+    // results (shared flags and counters are integer atomics), so the schedule does not
+    // change them.
+#pragma omp parallel for schedule(dynamic, 1024) if (n >= kParallelFrom)
     for (long long i = 0; i < (long long)n; ++i) f(uint32_t(i));
   }
 
