@@ -463,7 +463,8 @@ class SolverImpl final : public Solver {
       B::for_each(m, ExtractKeys{poscell_.data(), keys_alt_.data(), perm_alt_.data(), owned});
       B::sort_pairs(k, v, k_spare, v_spare, m, sort_key_count(), ws_);
     }
-    B::for_each(owned + m, MergeSortedRuns{keys_.data(), perm_.data(), owned, k, v, m, keys_alt_.data(), perm_alt_.data()});
+    B::for_each(owned + m,
+                MergeSortedRuns{keys_.data(), perm_.data(), owned, k, v, m, keys_alt_.data(), perm_alt_.data()});
     keys_.swap(keys_alt_);
     perm_.swap(perm_alt_);
     reorder_sorted();
