@@ -16,6 +16,8 @@
 #   mpica     with .devbuild/ompi-cuda (gpu_prepare.sh ompi-cuda): the solver built against
 #             that CUDA-aware Open MPI, and the MPI tests with the CUDA backend through it
 #             (device buffers handed to MPI; MPICA_K selects tests)  T_MPICA=0 (off)
+#   overhead  bench/mpi_overhead.sh (2 ranks sharing the GPU against 1) with the machine's
+#             Open MPI and, after mpica, the CUDA-aware one  OVERHEAD=0 (off)
 # Logs are tarred to $OUT/logs.tgz every 10 s, so a call cut short still returns what it
 # had (the device tool brings back at most a few files).
 set -u
@@ -97,6 +99,20 @@ if [ "${T_MPICA:-0}" -gt 0 ] && [ -d .devbuild/ompi-cuda ]; then
         timeout "$T_MPICA" python3 -m pytest -v -p no:cacheprovider ${MPICA_K:+-k "$MPICA_K"} core/tests/test_mpi.py
     echo "mpica rc $? at $SECONDS s"
   ) >"$L/mpica.txt" 2>&1
+fi
+if [ "${OVERHEAD:-0}" = 1 ] && [ -f "$case" ]; then
+  # the decomposition overhead (2 ranks on this GPU against 1, overlap on and off) through
+  # the machine's Open MPI (staged) and, if the mpica stage built it, the CUDA-aware one
+  export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+  {
+    echo "== staged ($(mpirun --version | head -1))"
+    timeout 80 bash bench/mpi_overhead.sh build/cuda/hydrosph-solve "$case" 200 2
+    if [ -x build/cuda-ompi/hydrosph-solve ]; then
+      echo "== device buffers (/tmp/ompi-cuda)"
+      PATH=/tmp/ompi-cuda/bin:$PATH LD_LIBRARY_PATH=/tmp/ompi-cuda/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH} \
+        timeout 80 bash bench/mpi_overhead.sh build/cuda-ompi/hydrosph-solve "$case" 200 2
+    fi
+  } 2>&1 | grep -E "^==|^ranks|rror" >"$L/overhead.txt"
 fi
 echo "end at $SECONDS s" >>"$L/ab.txt"
 kill "$tarpid"
