@@ -47,6 +47,10 @@ CASES: dict[str, tuple] = {
     # dp (m) -> about 1.05 M and 4.9 M particles
     "spheric2_1M": (spheric2_case, {"dp": 0.01}, None),
     "spheric2_5M": (spheric2_case, {"dp": 0.0056}, None),
+    # 20.5 M and 49.5 M: the one-GPU baselines of the scaling issue (20 M per GPU weak,
+    # about 50 M strong); their case files take 10 s and 30 s to write, 1.4 and 3.4 GB
+    "spheric2_20M": (spheric2_case, {"dp": 0.0034}, None),
+    "spheric2_50M": (spheric2_case, {"dp": 0.0025}, None),
     "spheric2_100k": (spheric2_case, {"dp": 0.022}, None),
 }
 # fish-pass-like channel: dp -> about 1.0 M and 4.9 M particles (base), 54 k and 16 k (CPU)
