@@ -40,14 +40,14 @@ if(HYDROSPH_MPI)
   find_package(MPI COMPONENTS CXX)
 endif()
 
-# Code version for provenance (results.h5 attribute code_version).
-execute_process(COMMAND git describe --always --dirty --tags
-                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE HYDROSPH_GIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT HYDROSPH_GIT)
-  set(HYDROSPH_GIT "unknown")
-endif()
-configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+# Code version for provenance (results.h5 attribute code_version): written at configure
+# time and refreshed at every build (cmake/code_version.cmake), so that a build tree
+# reused after a pull or a commit does not stamp its results with an older commit.
+set(HYDROSPH_VERSION_ARGS -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/version.cpp -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/code_version.cmake)
+execute_process(COMMAND ${CMAKE_COMMAND} ${HYDROSPH_VERSION_ARGS})
+add_custom_target(hydrosph_code_version COMMAND ${CMAKE_COMMAND} ${HYDROSPH_VERSION_ARGS}
+                  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/version.cpp VERBATIM)
 
 add_library(hydrosph_core STATIC
   src/io/h5.cpp
@@ -60,6 +60,7 @@ add_library(hydrosph_core STATIC
   src/solver/runner.cpp
   src/parallel/serial_comm.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+add_dependencies(hydrosph_core hydrosph_code_version)
 if(HYDROSPH_MPI AND MPI_CXX_FOUND)
   target_sources(hydrosph_core PRIVATE src/parallel/mpi_comm.cpp)
   target_link_libraries(hydrosph_core PUBLIC MPI::MPI_CXX)
