@@ -25,31 +25,39 @@ def _axis(lo, hi, dp):
     return np.arange(lo + dp / 2, hi - dp / 4, dp)
 
 
-def build(dp: float, layers: int = 3):
+def build(dp: float, layers: int = 3, length: float = 1.0):
+    """Fluid and boundary positions; ``length`` stretches every x coordinate of the
+    geometry (tank, column, box) by that factor, for weak scaling: about ``length`` times
+    the particles (the end walls do not grow) at the same dp, time step and depth."""
+    tank_x, column_x0 = TANK[0] * length, COLUMN_X0 * length
+    box_lo = (BOX_LO[0] * length, *BOX_LO[1:])
+    box_hi = (BOX_HI[0] * length, *BOX_HI[1:])
     # fluid: lattice in the column, minus the box (the box lies outside the column anyway)
-    xs, ys, zs = _axis(COLUMN_X0, TANK[0], dp), _axis(0, TANK[1], dp), _axis(0, DEPTH, dp)
+    xs, ys, zs = _axis(column_x0, tank_x, dp), _axis(0, TANK[1], dp), _axis(0, DEPTH, dp)
     fx, fy, fz = np.meshgrid(xs, ys, zs, indexing="ij")
     fluid = np.stack([fx.ravel(), fy.ravel(), fz.ravel()], 1)
     # walls: `layers` layers outside the tank (bed and four sides; open roof)
     pad = layers * dp
-    bx = _axis(-pad, TANK[0] + pad, dp)
+    bx = _axis(-pad, tank_x + pad, dp)
     by = _axis(-pad, TANK[1] + pad, dp)
     bz = _axis(-pad, TANK[2], dp)
     wx, wy, wz = np.meshgrid(bx, by, bz, indexing="ij")
     w = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], 1)
     inside = (
-        (w[:, 0] > 0) & (w[:, 0] < TANK[0]) & (w[:, 1] > 0) & (w[:, 1] < TANK[1]) & (w[:, 2] > 0)
+        (w[:, 0] > 0) & (w[:, 0] < tank_x) & (w[:, 1] > 0) & (w[:, 1] < TANK[1]) & (w[:, 2] > 0)
     )
     walls = w[~inside]
     # the box: boundary particles filling it (it is thinner than 2 x 3 layers in places)
-    kx, ky, kz = (_axis(BOX_LO[a], BOX_HI[a], dp) for a in range(3))
+    kx, ky, kz = (_axis(box_lo[a], box_hi[a], dp) for a in range(3))
     bxg, byg, bzg = np.meshgrid(kx, ky, kz, indexing="ij")
     box = np.stack([bxg.ravel(), byg.ravel(), bzg.ravel()], 1)
     return fluid, np.concatenate([walls, box])
 
 
-def write(path: str, dp: float, t_end: float = 6.0, output_interval: float = 0.0):
-    fluid, bound = build(dp)
+def write(
+    path: str, dp: float, t_end: float = 6.0, output_interval: float = 0.0, length: float = 1.0
+):
+    fluid, bound = build(dp, length=length)
     rho0, c0 = 1000.0, 20 * np.sqrt(G * DEPTH)
     b = c0**2 * rho0 / 7
     # fluid starts at its hydrostatic density (the boundary at rho0: the DBC convention)
@@ -58,7 +66,8 @@ def write(path: str, dp: float, t_end: float = 6.0, output_interval: float = 0.0
     with h5py.File(path, "w") as f:
         f.attrs["schema"] = "hydrosph-case"
         f.attrs["schema_version"] = 1
-        f.attrs["title"] = f"SPHERIC Test 2 dam break, dp = {dp} m (benchmark)"
+        stretch = "" if length == 1.0 else f", x stretched {length:g} times"
+        f.attrs["title"] = f"SPHERIC Test 2 dam break, dp = {dp} m{stretch} (benchmark)"
         p = f.create_group("particles")
         p["position"] = np.concatenate([fluid, bound])
         p["velocity"] = np.zeros((n, 3))
@@ -88,7 +97,7 @@ def write(path: str, dp: float, t_end: float = 6.0, output_interval: float = 0.0
             output_interval=output_interval,
             probe_interval=0.01,
             domain_min=[-m, -m, -m],
-            domain_max=[TANK[0] + m, TANK[1] + m, TANK[2] + 0.5],
+            domain_max=[TANK[0] * length + m, TANK[1] + m, TANK[2] + 0.5],
             derivation="c0 = 20 sqrt(g 0.55); h = 1.3 dp; mass = rho0 dp^3",
         ).items():
             c.attrs[k] = v
