@@ -829,6 +829,7 @@ def write_case_file(
                     g.create_dataset(
                         "center", data=np.asarray(probes.force_centers, dtype=np.float64)
                     )
+                    g["group"].attrs["units"] = "1"
                     g["center"].attrs["units"] = "m"
                 if probes.section_names:
                     g = pr.create_group("sections")

@@ -68,6 +68,22 @@ def test_write_then_read(tmp_path, physics, dim):
         assert set(np.unique(p["group"][~fluid])) == {0, 1}
 
 
+def test_every_numeric_dataset_has_units(tmp_path, physics):
+    """formats.md: each numeric dataset carries a units attribute (names carry none)."""
+    out = tmp_path / "case.h5"
+    small_scene(3).write_case(out, physics)
+    missing = []
+    with h5py.File(out) as f:
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "iuf":
+                if "units" not in obj.attrs:
+                    missing.append(name)
+
+        f.visititems(visit)
+    assert missing == []
+
+
 def test_c0_derivation(tmp_path, physics):
     physics.pop("c0")
     physics.update(c0_factor=20.0, c0_depth=0.3)
