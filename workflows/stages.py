@@ -32,7 +32,7 @@ from typing import Any
 
 STAGES = ("preprocess", "solve", "postprocess", "validate")
 
-# Exit codes of hydrosph-solve (core/ README).
+# Exit codes of hydrosph-solve (core/src/main.cpp, README.md).
 SOLVER_EXIT = {
     0: "ok",
     1: "solver error",
