@@ -210,6 +210,9 @@ def prepare(
         write_if_changed(root / ".stamps" / name, digest + "\n")
     manifest = {
         "study": loaded.name,
+        # where study.yaml is: a study given by path is not under studies/, and the
+        # report (a Snakemake job, or `hydrosph report NAME`) must load the same one
+        "study_dir": str(loaded.directory),
         "profile": loaded.profile,
         "sets": loaded.sets,
         "title": loaded.study.title,
@@ -399,6 +402,9 @@ def make_report(
     """Build reports/<study>/ over the runs of the study's last invocation (runs.json)."""
     runs_dir = Path(runs_dir or runs_root())
     reports_dir = Path(reports_dir or reports_root())
+    if (Path(name) / "study.yaml").is_file():
+        # given by path, as `hydrosph study ./my_study` was: its runs are under its name
+        name = Path(name).resolve().name
     root = runs_dir / name
     manifest_path = root / "runs.json"
     if not manifest_path.exists():
@@ -414,7 +420,9 @@ def make_report(
             f"hydrosph.validation.build_report is not available ({exc}); the report "
             "cannot be built yet"
         ) from None
-    loaded = load_study(name, manifest["profile"], manifest.get("sets", ()))
+    loaded = load_study(
+        manifest.get("study_dir") or name, manifest["profile"], manifest.get("sets", ())
+    )
     study = loaded.study
     spec = study.lab_data.lab_spec()
     if not spec["comparisons"]:

@@ -219,3 +219,17 @@ def test_cli_list_and_check(world):
     assert out.returncode == 0 and "enginetest" in out.stdout
     out = hydrosph(env, "check", "enginetest", "--sweep")
     assert out.returncode == 0 and "c0_20/dp_0.01" in out.stdout
+
+
+def test_study_given_by_path_gets_its_report(world):
+    # A study outside studies/ (`hydrosph study ./my_study`, as the CLI help offers) ran
+    # every stage and then its report job looked the name up under studies/ and refused
+    # it ("study refused, nothing ran"), so the workflow stopped after all the work.
+    tmp, env = world
+    own = make_study(tmp / "elsewhere", name="mystudy") / "mystudy"
+    out = hydrosph(env, "study", str(own), "--no-progress")
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert (tmp / "reports" / "mystudy" / "index.html").exists()
+    out = hydrosph(env, "report", str(own))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "1/1 runs ok" in out.stdout
