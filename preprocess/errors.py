@@ -20,3 +20,14 @@ def fmt(v, digits: int = 6) -> str:
 
     a = np.atleast_1d(np.asarray(v, dtype=float))
     return "(" + ", ".join(f"{x:.{digits}g}" for x in a) + ")"
+
+
+def where_file(path) -> str:
+    """A file name for a message: ``'weir.stl'``, and the folder it was looked for in when
+    the name is relative (scene.py runs in its study folder; a script may run elsewhere)."""
+    import os
+
+    path = os.fspath(path)
+    if os.path.isabs(path):
+        return repr(path)
+    return f"{path!r} (looked for in {os.getcwd()})"

@@ -259,7 +259,10 @@ def stage_preprocess(run_dir: Path, params: dict, say: Callable[[str], None]) ->
     study_dir = Path(params["study_dir"])
     module = load_scene_module(study_dir)
     p = Params(params)
-    scene = module.build_scene(p)
+    # Relative file names in scene.py (Mesh("weir.stl"), DEM("bed.asc")) mean the study
+    # folder, as study.yaml's `inputs` do; the stage itself runs in runs/<study>/.
+    with contextlib.chdir(study_dir):
+        scene = module.build_scene(p)
     probes = params.get("probes", {})
     for name, g in probes.get("gauges", {}).items():
         scene.gauge(name, g["x"], y=g["y"], z_min=g["z_min"], z_max=g["z_max"])

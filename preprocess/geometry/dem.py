@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from ..errors import PreprocessError
+from ..errors import PreprocessError, where_file
 from .base import Geometry
 
 
@@ -96,7 +96,7 @@ class DEM(Geometry):
         if path is not None:
             path = os.fspath(path)
             if not os.path.exists(path):
-                raise PreprocessError(f"DEM file {path!r} does not exist", self.name)
+                raise PreprocessError(f"DEM file {where_file(path)} does not exist", self.name)
             if path.lower().endswith(".asc"):
                 x, y, z = _read_asc(path, self.name)
             else:

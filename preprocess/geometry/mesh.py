@@ -8,7 +8,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..distance import closest_point_on_triangles
-from ..errors import PreprocessError
+from ..errors import PreprocessError, where_file
 from ..inside import check_watertight, inside_mesh, merge_vertices
 from .base import Geometry
 
@@ -61,7 +61,7 @@ class Mesh(Geometry):
             path = os.fspath(path)
             self.path = path
             if not os.path.exists(path):
-                raise PreprocessError(f"mesh file {path!r} does not exist", self.name)
+                raise PreprocessError(f"mesh file {where_file(path)} does not exist", self.name)
             try:
                 m = meshio.read(path)
             except Exception as err:  # meshio raises many types; the message is what counts

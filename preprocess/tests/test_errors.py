@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 import pytest
-from hydrosph.preprocess import Box, Cylinder, Mesh, PreprocessError, Scene, Sphere
+from hydrosph.preprocess import DEM, Box, Cylinder, Mesh, PreprocessError, Scene, Sphere
 
 from .conftest import PHYSICS, box_mesh
 
@@ -208,3 +208,15 @@ def test_thin_part_of_a_polygon_and_a_prism():
                     s.build()
             else:
                 s.build()
+
+
+def test_missing_mesh_or_dem_names_the_folder_of_a_relative_name(tmp_path, monkeypatch):
+    # 'weir.stl' does not exist" left open where it was looked for (scene.py is run from
+    # another folder than the one its author had in mind)
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(PreprocessError, match=f"'weir.stl' \\(looked for in {tmp_path}\\)"):
+        Mesh("weir.stl")
+    with pytest.raises(PreprocessError, match=f"'bed.asc' \\(looked for in {tmp_path}\\)"):
+        DEM("bed.asc")
+    with pytest.raises(PreprocessError, match=f"mesh file '{tmp_path}/x.stl' does not exist$"):
+        Mesh(tmp_path / "x.stl")

@@ -1,0 +1,56 @@
+"""The stages on their own, without Snakemake (hydrosph.workflows.stages)."""
+
+from __future__ import annotations
+
+import json
+
+from hydrosph.workflows import stages
+
+SCENE_READING_A_FILE = """\
+from pathlib import Path
+
+
+class Scene:
+    def __init__(self, text):
+        self.text = text
+
+    def write_case(self, path, physics):
+        Path(path).write_text(self.text)
+        return {"particles": 0}
+
+
+def build_scene(p):
+    return Scene(Path("bed.txt").read_text())  # relative: the study folder
+"""
+
+
+def _params(study_dir, run_id="base"):
+    config = {"dp": 0.1, "h": 0.13, "dimension": 2, "t_end": 1.0, "output_interval": 0.5}
+    config["probe_interval"] = 0.1
+    return {
+        "study": "s",
+        "study_dir": str(study_dir),
+        "profile": "quick",
+        "run_id": run_id,
+        "parameters": {},
+        "config": config,
+        "derivation": "",
+        "probes": {},
+    }
+
+
+def test_preprocess_reads_relative_files_from_the_study_folder(tmp_path, monkeypatch):
+    # `inputs` of study.yaml are relative to the study; scene.py's Mesh("weir.stl") was
+    # relative to runs/<study>/ (Snakemake's folder) and "did not exist".
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "scene.py").write_text(SCENE_READING_A_FILE)
+    (study / "bed.txt").write_text("bed")
+    run_dir = tmp_path / "runs" / "s" / "base"
+    run_dir.mkdir(parents=True)
+    (run_dir / "params.json").write_text(json.dumps(_params(study)))
+    monkeypatch.chdir(run_dir.parent)
+    assert stages.run_stage("preprocess", run_dir) == 0
+    marker = json.loads((run_dir / "preprocess.json").read_text())
+    assert marker["status"] == "ok", marker
+    assert (run_dir / "case.h5").read_text() == "bed"
