@@ -83,6 +83,15 @@ def main(argv: list[str] | None = None) -> int:
         for problem in exc.problems:
             print(f"  {problem}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Ctrl-C is how a study is stopped: say what is kept, not where Python was
+        print(
+            f"hydrosph {args.command}: interrupted. Finished stages are kept; run the same "
+            "command again to go on (the interrupted stage is redone, a solve from its "
+            "last checkpoint if it wrote one).",
+            file=sys.stderr,
+        )
+        return 130
 
 
 def _dispatch(args) -> int:

@@ -239,6 +239,10 @@ def run_stage(stage: str, run_dir: str | os.PathLike) -> int:
                 say(f"cannot run: {exc}")
                 print(f"hydrosph stage {stage}: {exc}", file=sys.stderr)
                 return 1
+            except KeyboardInterrupt:
+                # no marker: the log says why it ends here, and the stage is redone
+                say(f"interrupted after {time.time() - t0:.1f} s; redone by the next run")
+                raise
             except Exception as exc:  # a bug or bad input in scene.py etc.: report it
                 say(traceback.format_exc())
                 record.update(

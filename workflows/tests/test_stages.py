@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from hydrosph.workflows import stages
+import pytest
+from hydrosph.workflows import cli, stages
 
 SCENE_READING_A_FILE = """\
 from pathlib import Path
@@ -54,3 +55,29 @@ def test_preprocess_reads_relative_files_from_the_study_folder(tmp_path, monkeyp
     marker = json.loads((run_dir / "preprocess.json").read_text())
     assert marker["status"] == "ok", marker
     assert (run_dir / "case.h5").read_text() == "bed"
+
+
+def test_interrupted_stage_says_so_in_its_log_and_leaves_no_marker(tmp_path, monkeypatch):
+    run_dir = tmp_path / "base"
+    run_dir.mkdir()
+    (run_dir / "params.json").write_text(json.dumps(_params(tmp_path)))
+
+    def ctrl_c(*_):
+        raise KeyboardInterrupt
+
+    monkeypatch.setitem(stages.IMPLEMENTATIONS, "solve", ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        stages.run_stage("solve", run_dir)
+    assert "interrupted after" in (run_dir / "solve.log").read_text()
+    assert not (run_dir / "solve.json").exists()
+
+
+def test_ctrl_c_of_a_study_is_a_message_not_a_traceback(monkeypatch, capsys):
+    def ctrl_c(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_dispatch", ctrl_c)
+    assert cli.main(["study", "dambreak"]) == 130
+    err = capsys.readouterr().err
+    assert "hydrosph study: interrupted. Finished stages are kept" in err
+    assert "Traceback" not in err
