@@ -378,17 +378,22 @@ def _page(
                 "message",
             ],
             [
+                # an empty cell, not "None": the workflow's run records carry message,
+                # device, ... as None where a run has none (an ok run has no message)
                 [
-                    r["run_id"],
-                    r["status"],
-                    *[r["params"].get(p, "") for p in param_names],
-                    r.get("wall_time", ""),
-                    gpu_hours(r) if r["status"] == "ok" else "",
-                    r.get("particle_steps_per_second", ""),
-                    r.get("device", ""),
-                    r.get("backend", ""),
-                    r.get("code_version", ""),
-                    r.get("message", ""),
+                    "" if v is None else v
+                    for v in [
+                        r["run_id"],
+                        r["status"],
+                        *[r["params"].get(p, "") for p in param_names],
+                        r.get("wall_time", ""),
+                        gpu_hours(r) if r["status"] == "ok" else "",
+                        r.get("particle_steps_per_second", ""),
+                        r.get("device", ""),
+                        r.get("backend", ""),
+                        r.get("code_version", ""),
+                        r.get("message", ""),
+                    ]
                 ]
                 for r in runs
             ],

@@ -162,3 +162,16 @@ def test_convergence_is_fitted_per_group_of_other_parameters(runs, tmp_path):
     page = parse(index)
     assert page.tables[-2] == "convergence"
     assert "c0_factor=10" in page.text and "c0_factor=20" in page.text
+
+
+def test_runs_table_shows_no_none(runs, tmp_path):
+    # hydrosph.workflows' run records say message None for an ok run, device and code
+    # version None for a run that failed before solving: the table showed "None" there
+    given = [dict(r) for r in runs]
+    for r in given:
+        r.setdefault("message", None)
+        if r["status"] == "failed":
+            r.update(device=None, code_version=None, wall_time=None)
+    index = build_report("dambreak", given, tmp_path / "r", lab_spec=SPEC)
+    runs_table = index.read_text().split('<table class="runs">')[1].split("</table>")[0]
+    assert "None" not in runs_table
