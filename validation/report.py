@@ -537,12 +537,32 @@ def _page(
                 "convergence",
             ),
         ]
+        # An order fitted to two runs, or a negative one, read as a converged result:
+        # say what such a number means.
+        two = [k for k, f in fits.items() if len(f["dp"]) == 2]
+        if two:
+            parts.append(
+                '<p class="meta">Two runs only (' + html.escape("; ".join(two)) + "): the "
+                "line passes through both points, so R² = 1 says nothing about the fit; a "
+                "third dp is needed to judge it.</p>"
+            )
+        worse = [k for k, f in fits.items() if f["order"] <= 0]
+        if worse:
+            parts.append(
+                '<p class="warn">Order p &le; 0 (' + html.escape("; ".join(worse)) + "): the "
+                f"error did not decrease as {html.escape(dp_param)} was refined, so these "
+                "runs are not in the range where the error converges (or another error, "
+                "e.g. of the lab data or the time window, dominates).</p>"
+            )
     else:
-        have = {k: sorted({d for d, _ in v}) for k, v in groups.items()}
+        have = "; ".join(
+            f"{k}: {dp_param} " + ", ".join(_fmt(d) for d in sorted({d for d, _ in v}))
+            for k, v in groups.items()
+        )
         parts.append(
             f"<p>No convergence plot: it needs two or more ok runs that differ only in "
-            f"parameter <code>{html.escape(dp_param)}</code>, with positive error; this "
-            f"study has {html.escape(str(have))}.</p>"
+            f"parameter <code>{html.escape(dp_param)}</code>, with positive error; the ok "
+            f"runs have {html.escape(have or 'none')}.</p>"
         )
     parts.append("</section>")
 

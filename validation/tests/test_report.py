@@ -175,3 +175,18 @@ def test_runs_table_shows_no_none(runs, tmp_path):
     index = build_report("dambreak", given, tmp_path / "r", lab_spec=SPEC)
     runs_table = index.read_text().split('<table class="runs">')[1].split("</table>")[0]
     assert "None" not in runs_table
+
+
+def test_convergence_of_two_runs_or_of_a_negative_order_is_explained(runs, tmp_path):
+    # two runs always give R² = 1, and an error that grew as dp shrank gave a negative
+    # "order" without a word: both read like a converged result
+    two = [r for r in runs if r["status"] == "ok"][:2]
+    (d0, d1) = (r["params"]["dp"] for r in two)
+    swapped = [dict(two[0], params=dict(two[0]["params"], dp=d1)),
+               dict(two[1], params=dict(two[1]["params"], dp=d0))]  # fmt: skip
+    warned = []
+    for i, given in enumerate((two, swapped)):
+        text = parse(build_report("dambreak", given, tmp_path / f"r{i}", lab_spec=SPEC)).text
+        assert "Two runs only" in text and "R² = 1 says nothing" in text
+        warned.append("the error did not decrease" in text)
+    assert sorted(warned) == [False, True]  # swapping dp flips the sign of the order
