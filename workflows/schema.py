@@ -445,7 +445,29 @@ class Study(Strict):
             elif not any(g):
                 problems.append(f"{where}: {a.reference!r} needs a non-zero physics.gravity")
         if problems:
-            raise ValueError("; ".join(problems))
+            # one per line: each is shown at its own place in study.yaml
+            raise ValueError("\n".join(problems))
+        return self
+
+    @model_validator(mode="after")
+    def _windows_hold_samples(self):
+        """A comparison window must hold probe samples of the run: one past time.end was
+        found only by the validate stage, after the whole solve."""
+        problems = []
+        end, dt = self.time.end, self.time.probe_interval
+        for i, c in enumerate(self.lab_data.comparisons):
+            if c.window is None:
+                continue
+            t0, t1 = c.window
+            if min(t1, end) - max(t0, 0.0) < dt:
+                problems.append(
+                    f"lab_data.comparisons[{i}] ({c.name}).window [{t0:g}, {t1:g}] s holds no "
+                    f"probe samples of a run that ends at time.end = {end:g} s "
+                    f"(probe_interval {dt:g} s); expected a window inside [0, {end:g}] s, "
+                    "or a longer time.end"
+                )
+        if problems:
+            raise ValueError("\n".join(problems))
         return self
 
     @model_validator(mode="after")

@@ -188,6 +188,11 @@ def _merge(base: dict, overlay: dict, base_org: dict, over_org: dict, prefix: tu
             _merge(base[key], value, base_org, over_org, path)
         else:
             base[key] = copy.deepcopy(value)
+            # The base's origins below this key went with its value: a list's elements
+            # kept their base lines, and an error in the overlaid list (--set
+            # physics.gravity=[0,-9.81]) was blamed on study.yaml instead of the overlay.
+            for p in [p for p in base_org if p[: len(path)] == path and len(p) > len(path)]:
+                del base_org[p]
             for p, o in over_org.items():
                 if p[: len(path)] == path:
                     base_org[p] = o
@@ -224,10 +229,72 @@ def _unwrap(tp):
             return tp
 
 
+def _annotation_at(loc: tuple):
+    """The type a model declares at ``loc`` (None where the path leaves the models)."""
+    tp: Any = Study
+    for part in loc:
+        tp = _unwrap(tp)
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            if part not in tp.model_fields:
+                return None
+            tp = tp.model_fields[part].annotation
+        elif typing.get_origin(tp) is dict:
+            tp = typing.get_args(tp)[1]
+        else:
+            return None
+    return _unwrap(tp)
+
+
+def _tuple_problem(err: dict, loc: tuple) -> tuple[tuple, str] | None:
+    """A fixed-length list ([x, y, z], [t0, t1]) of the wrong length or type, in words;
+    pydantic says "probes.points.P1.2: Field required" or "a valid tuple"."""
+    if err["type"] == "missing" and loc and isinstance(loc[-1], int):
+        loc = loc[:-1]
+    elif err["type"] not in ("too_long", "too_short", "tuple_type"):
+        return None
+    tp = _annotation_at(loc)
+    if typing.get_origin(tp) is not tuple:
+        return None
+    n = len(typing.get_args(tp))
+    got = err.get("input")
+    shape = {2: " [t0, t1]" if loc[-1] == "window" else "", 3: " [x, y, z]"}.get(n, "")
+    text = f"expected a list of {n} numbers{shape}"
+    if n == 3 and loc[0] == "probes":
+        text += " (in a 2D study too, with y = 0)"
+    if isinstance(got, list | tuple):
+        return loc, f"{text}, got {len(got)}: {list(got)!r}"
+    return loc, f"{text}, got {got!r}"
+
+
+_PATH_IN_MESSAGE = re.compile(r"^[A-Za-z_]+(?:\.[A-Za-z_]+|\[\d+\])+")
+
+
+def _loc_in_message(msg: str) -> tuple | None:
+    """``physics.depth_ref 'x': ...`` -> ('physics', 'depth_ref'): a check of the whole
+    study names the field it is about at the start of its message."""
+    m = _PATH_IN_MESSAGE.match(msg)
+    if not m:
+        return None
+    return tuple(int(x) if x.isdigit() else x for x in re.findall(r"[A-Za-z_]+|\d+", m[0]))
+
+
 def format_validation_error(exc: ValidationError, origin_of) -> list[str]:
     problems = []
     for err in exc.errors():
         loc = tuple(err["loc"])
+        if not loc:
+            # A check of the whole study (Study's model validators): one problem a line,
+            # each at the line of the field its message names, not at the file's top.
+            for msg in err["msg"].removeprefix("Value error, ").split("\n"):
+                named = _loc_in_message(msg)
+                where = (named and origin_of(named)) or origin_of(()) or "study"
+                problems.append(f"{where}: {msg}")
+            continue
+        tuple_problem = _tuple_problem(err, loc)
+        if tuple_problem is not None:
+            loc, text = tuple_problem
+            problems.append(f"{origin_of(loc) or 'study'}: {'.'.join(map(str, loc))}: {text}")
+            continue
         shown_loc = loc
         if len(loc) == 3 and loc[0] == "parameters" and loc[2] == "default":
             shown_loc = loc[:2]  # profiles and --set give the value of parameters.<name>

@@ -181,3 +181,38 @@ def test_params_json_records_derivation(studies):
     assert cfg["h"] == pytest.approx(1.3 * 0.02)
     assert "c0 = c0_factor * sqrt(|g| * depth_ref)" in cfg["derivation"]
     json.dumps(params)  # serialisable as is
+
+
+def test_a_point_of_two_coordinates_is_asked_for_x_y_z(studies):
+    # pydantic's words were "probes.points.p1.2: missing; this key is required"
+    msg = refused(studies, **{"p1: [0.1, 0.0, 0.05]": "p1: [0.1, 0.05]"})
+    line = line_of(studies, "p1: [0.1, 0.05]")
+    assert f"study.yaml:{line}: probes.points.p1: expected a list of 3 numbers [x, y, z]" in msg
+    assert "with y = 0), got 2: [0.1, 0.05]" in msg
+
+
+def test_a_list_given_by_set_is_blamed_on_the_set(studies):
+    # the base's origins of the list's elements stayed, so the error named study.yaml
+    msg = refused(studies, sets=["physics.gravity=[0,-9.81]"])
+    assert msg.startswith("--set physics.gravity=[0,-9.81]: physics.gravity: expected a list")
+    assert "study.yaml" not in msg
+
+
+def test_a_check_of_the_whole_study_names_the_field_and_its_line(studies):
+    # it said "study.yaml:1: (top level): ..." whatever the field
+    msg = refused(studies, sets=["physics.depth_ref=sleep", "physics.c0_factor=10",
+                                 "physics.c0=null"])  # fmt: skip
+    assert msg.startswith("--set physics.depth_ref=sleep: physics.depth_ref 'sleep':")
+    assert "(top level)" not in msg
+
+
+def test_a_window_after_the_end_is_refused_before_any_run(studies):
+    # found only by the validate stage, after the whole solve
+    msg = refused(studies, **{"sim: {quantity: level, probe: g1}": (
+        "sim: {quantity: level, probe: g1}\n      window: [0.6, 2.0]")})  # fmt: skip
+    line = line_of(studies, "- name: g1")
+    assert f"study.yaml:{line}: lab_data.comparisons[0] (g1).window [0.6, 2] s holds no" in msg
+    assert "ends at time.end = 0.5 s" in msg
+    make_study(studies, **{"sim: {quantity: level, probe: g1}": (
+        "sim: {quantity: level, probe: g1}\n      window: [0.2, 2.0]")})  # fmt: skip
+    load_study("enginetest")  # a window that reaches past the end is fine
