@@ -243,12 +243,23 @@ def build_report(
         )  # fmt: skip
         (tmp / "index.html").write_text(page, encoding="utf-8")
         _summary_csv(tmp / "summary.csv", runs, comps, metrics)
+        # mkdtemp makes the folder 0700: the report is for colleagues too, so it gets
+        # the mode of a plain mkdir
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)
         old = None
         if out_dir.exists():
             old = out_dir.with_name(f".{out_dir.name}.old-{os.getpid()}")
             os.replace(out_dir, old)
         os.replace(tmp, out_dir)
         if old is not None:
+            # What the user put beside the report (notes, figures of their own) stays;
+            # only what the report writes is replaced. Until this is done it is in
+            # `old`, which is removed only afterwards.
+            for entry in old.iterdir():
+                if not (out_dir / entry.name).exists():
+                    os.replace(entry, out_dir / entry.name)
             shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -190,3 +190,22 @@ def test_convergence_of_two_runs_or_of_a_negative_order_is_explained(runs, tmp_p
         assert "Two runs only" in text and "R² = 1 says nothing" in text
         warned.append("the error did not decrease" in text)
     assert sorted(warned) == [False, True]  # swapping dp flips the sign of the order
+
+
+def test_rebuild_keeps_what_the_user_put_beside_the_report(runs, tmp_path):
+    # every rebuild (each `hydrosph study`) replaced reports/<study>/ as a whole: notes
+    # and figures an engineer kept there were gone; and the folder was 0700 (mkdtemp)
+    out = tmp_path / "dambreak"
+    build_report("dambreak", runs[:1], out, lab_spec={"comparisons": [FRONT]})
+    (out / "notes.txt").write_text("flume 2 run on Monday")
+    (out / "mine").mkdir()
+    (out / "mine" / "photo.png").write_bytes(b"png")
+    build_report("dambreak", runs[:2], out, lab_spec={"comparisons": [FRONT]})
+    assert (out / "notes.txt").read_text() == "flume 2 run on Monday"
+    assert (out / "mine" / "photo.png").read_bytes() == b"png"
+    assert "r-dp010" in (out / "index.html").read_text()  # the new report
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dambreak"]  # no .old- left
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    assert out.stat().st_mode == plain.stat().st_mode
+    plain.rmdir()
