@@ -50,3 +50,10 @@ def test_xdmf_of_rank_files_opens_every_frame(tmp_path):
     steps = check_xdmf(x, p)
     with open_results(p) as res:
         assert [n for _, n in steps] == [res.frame(i)["id"].size for i in range(res.n_frames)]
+
+
+def test_xdmf_gets_a_plain_files_mode(tmp_path):
+    # mkstemp's 0600 survived the rename: others' ParaView could not open the index
+    p = write_synthetic_results(tmp_path / "results.h5", xdmf=False)
+    x = write_xdmf(p)
+    assert x.stat().st_mode == p.stat().st_mode  # h5py created results.h5 plainly

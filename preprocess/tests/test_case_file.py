@@ -187,3 +187,10 @@ def test_surface_sphere_obstacle_in_water_round_trip(tmp_path, physics):
     s.write_case(tmp_path / "case.h5", physics)
     c = read_case_file(tmp_path / "case.h5")
     assert 4 in set(c.particles["group"].tolist())
+
+
+def test_case_file_gets_a_plain_files_mode(tmp_path, physics):
+    # mkstemp's 0600 survived the rename: colleagues could not open case.h5
+    small_scene().write_case(tmp_path / "case.h5", physics)
+    (tmp_path / "plain").write_text("")
+    assert (tmp_path / "case.h5").stat().st_mode == (tmp_path / "plain").stat().st_mode
