@@ -248,12 +248,22 @@ def run_stage(stage: str, run_dir: str | os.PathLike) -> int:
                 record.update(
                     status="failed",
                     failed_stage=stage,
-                    message=f"{type(exc).__name__}: {exc}",
+                    message=f"{type(exc).__name__}: {exc}{_scene_line(exc, params)}",
                 )
         record["wall_time"] = time.time() - t0
         say(f"{stage}: {record['status']} in {record['wall_time']:.1f} s")
     write_json(marker, record)
     return 0
+
+
+def _scene_line(exc: BaseException, params: dict) -> str:
+    """' (at /…/scene.py:17)' when the error arose in the study's scene.py: the message
+    alone ("scene parameter 'H' is not declared") does not say where to look."""
+    scene = str(Path(params.get("study_dir", "")) / "scene.py")
+    if isinstance(exc, SyntaxError) and exc.filename == scene:
+        return f" (at {scene}:{exc.lineno})"
+    lines = [f.lineno for f in traceback.extract_tb(exc.__traceback__) if f.filename == scene]
+    return f" (at {scene}:{lines[-1]})" if lines else ""
 
 
 # ---------------------------------------------------------------- preprocess

@@ -81,3 +81,22 @@ def test_ctrl_c_of_a_study_is_a_message_not_a_traceback(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "hydrosph study: interrupted. Finished stages are kept" in err
     assert "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("scene", "line", "says"),
+    [
+        ("def build_scene(p):\n    return p.depht\n", 2, "'depht' is not declared"),
+        ("def build_scene(p)\n    pass\n", 1, "SyntaxError"),
+    ],
+)
+def test_scene_error_names_its_line_in_scene_py(tmp_path, scene, line, says):
+    # the message said what was wrong but not where; the line was only in the log
+    (tmp_path / "scene.py").write_text(scene)
+    run_dir = tmp_path / "base"
+    run_dir.mkdir()
+    (run_dir / "params.json").write_text(json.dumps(_params(tmp_path)))
+    assert stages.run_stage("preprocess", run_dir) == 0
+    marker = json.loads((run_dir / "preprocess.json").read_text())
+    assert marker["status"] == "failed" and says in marker["message"]
+    assert marker["message"].endswith(f"(at {tmp_path / 'scene.py'}:{line})")
