@@ -35,14 +35,28 @@ def _common(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _positive_int(text: str) -> int:
+    # --max-steps -5 ran the whole solve yet recorded the run as cut short, and
+    # --cores 0 meant "all": a count below 1 is a mistake, as in study.yaml's execution
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
+    return value
+
+
 def _run_opts(p: argparse.ArgumentParser) -> None:
     p.add_argument("--executor", choices=("local", "slurm"), default="local")
     p.add_argument("--site-profile", type=Path, help="Snakemake Slurm profile folder")
-    p.add_argument("--jobs", type=int, help="Slurm: jobs in flight at once")
-    p.add_argument("--cores", type=int, help="local: CPU cores to use (default: all)")
+    p.add_argument("--jobs", type=_positive_int, help="Slurm: jobs in flight at once")
+    p.add_argument("--cores", type=_positive_int, help="local: CPU cores to use (default: all)")
     p.add_argument("--runs-dir", type=Path, help="default: $HYDROSPH_RUNS or ./runs")
     p.add_argument("--reports-dir", type=Path, help="default: $HYDROSPH_REPORTS or ./reports")
-    p.add_argument("--max-steps", type=int, help="stop each solve after N steps (smoke test)")
+    p.add_argument(
+        "--max-steps", type=_positive_int, help="stop each solve after N steps (smoke test)"
+    )
     p.add_argument("--retry-failed", action="store_true", help="redo runs that failed")
     p.add_argument(
         "--until",
@@ -178,9 +192,12 @@ def _print_summary(records, html) -> None:
             print(f"  ok      {r['run_id']}")
         else:
             print(f"  FAILED  {r['run_id']}: {r['message']}")
-    failed = sum(1 for r in records if r["status"] == "failed")
+    # a run stopped early (--until) is not ok: "1/1 runs ok" under "partial base" said so
+    ok = sum(1 for r in records if r["status"] == "ok")
+    partial = sum(1 for r in records if r["status"] == "incomplete")
     where = f" Report: {html}" if html else ""
-    print(f"{len(records) - failed}/{len(records)} runs ok.{where}")
+    stopped = f" ({partial} stopped before the end)" if partial else ""
+    print(f"{ok}/{len(records)} runs ok{stopped}.{where}")
 
 
 if __name__ == "__main__":

@@ -100,3 +100,24 @@ def test_scene_error_names_its_line_in_scene_py(tmp_path, scene, line, says):
     marker = json.loads((run_dir / "preprocess.json").read_text())
     assert marker["status"] == "failed" and says in marker["message"]
     assert marker["message"].endswith(f"(at {tmp_path / 'scene.py'}:{line})")
+
+
+@pytest.mark.parametrize("option", ["--max-steps", "--cores", "--jobs"])
+@pytest.mark.parametrize("value", ["0", "-5", "x"])
+def test_counts_below_one_are_refused(option, value, capsys):
+    # --max-steps -5 ran the whole solve and recorded the run as cut short
+    with pytest.raises(SystemExit) as info:
+        cli.parser().parse_args(["study", "dambreak", option, value])
+    assert info.value.code == 2
+    assert f"argument {option}: expected a whole number >= 1" in capsys.readouterr().err
+
+
+def test_summary_does_not_count_a_stopped_run_as_ok(capsys):
+    cli._print_summary(
+        [
+            {"run_id": "a", "status": "incomplete", "message": "stopped before stage solve"},
+            {"run_id": "b", "status": "ok", "message": None},
+        ],
+        None,
+    )
+    assert "1/2 runs ok (1 stopped before the end)." in capsys.readouterr().out
