@@ -93,7 +93,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _dispatch(args)
     except StudyError as exc:
-        print("hydrosph: study refused, nothing ran:", file=sys.stderr)
+        # `report` runs nothing: "study refused, nothing ran" would misread its problem
+        if args.command == "report":
+            print("hydrosph report: cannot build the report:", file=sys.stderr)
+        else:
+            print("hydrosph: study refused, nothing ran:", file=sys.stderr)
         for problem in exc.problems:
             print(f"  {problem}", file=sys.stderr)
         return 2

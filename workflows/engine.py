@@ -413,8 +413,18 @@ def make_report(
         )
     manifest = read_json(manifest_path)
     records = [run_record(root / rid) for rid in manifest["runs"]]
+    # A run stopped by --until or an interruption has no results to report yet (the
+    # report refused it with a traceback: "status 'incomplete' is not 'ok' or 'failed'").
+    unfinished = [r for r in records if r["status"] == "incomplete"]
+    if unfinished:
+        raise StudyError(
+            [f"{root / r['run_id']}: run {r['run_id']!r} is not finished ({r['message']})"
+             for r in unfinished]
+            + ["expected every run of the last invocation finished; run the `hydrosph "
+               "study` or `sweep` that started them again (without --until) to finish them"]
+        )  # fmt: skip
     try:
-        from hydrosph.validation import build_report  # noqa: PLC0415
+        from hydrosph.validation import ReportError, build_report  # noqa: PLC0415
     except ImportError as exc:
         raise StudyError(
             f"hydrosph.validation.build_report is not available ({exc}); the report "
@@ -435,17 +445,20 @@ def make_report(
     description = "\n\n".join(
         x for x in (study.description, f"Validates: {study.validates}", study.note) if x
     )
-    html = build_report(
-        name,
-        records,
-        out_dir,
-        lab_spec=spec,
-        description=description,
-        title=study.title,
-        error_metric=study.report.error_metric,
-        dp_param="dp",
-        velocity_field=study.report.velocity_field,
-    )
+    try:
+        html = build_report(
+            name,
+            records,
+            out_dir,
+            lab_spec=spec,
+            description=description,
+            title=study.title,
+            error_metric=study.report.error_metric,
+            dp_param="dp",
+            velocity_field=study.report.velocity_field,
+        )
+    except ReportError as exc:  # it names the run and the problem; no traceback
+        raise StudyError(f"{out_dir}: {exc}") from None
     return Path(html), records
 
 

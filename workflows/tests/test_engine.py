@@ -233,3 +233,17 @@ def test_study_given_by_path_gets_its_report(world):
     out = hydrosph(env, "report", str(own))
     assert out.returncode == 0, out.stdout + out.stderr
     assert "1/1 runs ok" in out.stdout
+
+
+def test_report_of_unfinished_runs_is_a_message(world):
+    # `hydrosph report` after `--until preprocess` (or an interruption) ended in the
+    # traceback of ReportError "status 'incomplete' is not 'ok' or 'failed'"
+    tmp, env = world
+    out = hydrosph(env, "study", "enginetest", "--until", "preprocess", "--no-progress")
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "0/1 runs ok (1 stopped before the end)." in out.stdout
+    out = hydrosph(env, "report", "enginetest")
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert out.stderr.startswith("hydrosph report: cannot build the report:\n")
+    assert "run 'base' is not finished (stopped before stage solve)" in out.stderr
+    assert not (tmp / "reports" / "enginetest").exists()
