@@ -491,30 +491,35 @@ def _page(
     parts.append('<section id="speed-error"><h2>Speed against error</h2>')
     rids = [r["run_id"] for r in ok]
     err = np.array([float(metrics[rid][err_name][err_metric]) for rid in rids])
-    wall = np.array([float(r["wall_time"]) for r in ok])
-    gpuh = np.array([gpu_hours(r) for r in ok])
-    costs = {"wall time [s]": wall}
-    if np.any(gpuh > 0):
-        costs["GPU-hours"] = gpuh
-    fronts = {k: pareto_front(v, err) for k, v in costs.items()}
-    figures.speed_error_figure(
-        costs, err, fronts, labels=rids, error_label=f"{err_name} {err_metric}",
-        title=f"{study}: cost against {err_name} {err_metric}", path=figdir / "speed_vs_error.png",
-    )  # fmt: skip
-    parts += [
-        _figure(
-            "speed_vs_error.png",
-            f"wall time and GPU-hours against {err_name} {err_metric}; Pareto front marked",
-        ),  # fmt: skip
-        "<p>Pareto front (no other run is both cheaper and more accurate): "
-        + "; ".join(
-            f"{html.escape(k)}: {html.escape(', '.join(np.array(rids)[m]))}"
-            for k, m in fronts.items()
-        )
-        + ".</p>",
-    ]
-    if "GPU-hours" not in costs:
-        parts.append('<p class="meta">No run used a GPU, so GPU-hours are not plotted.</p>')
+    if not ok:
+        # every run failed: an empty plot and "Pareto front: wall time [s]: ." said nothing
+        parts.append("<p>No ok run: nothing to plot (the failures are listed above).</p>")
+    else:
+        wall = np.array([float(r["wall_time"]) for r in ok])
+        gpuh = np.array([gpu_hours(r) for r in ok])
+        costs = {"wall time [s]": wall}
+        if np.any(gpuh > 0):
+            costs["GPU-hours"] = gpuh
+        fronts = {k: pareto_front(v, err) for k, v in costs.items()}
+        figures.speed_error_figure(
+            costs, err, fronts, labels=rids, error_label=f"{err_name} {err_metric}",
+            title=f"{study}: cost against {err_name} {err_metric}",
+            path=figdir / "speed_vs_error.png",
+        )  # fmt: skip
+        parts += [
+            _figure(
+                "speed_vs_error.png",
+                f"wall time and GPU-hours against {err_name} {err_metric}; Pareto front marked",
+            ),  # fmt: skip
+            "<p>Pareto front (no other run is both cheaper and more accurate): "
+            + "; ".join(
+                f"{html.escape(k)}: {html.escape(', '.join(np.array(rids)[m]))}"
+                for k, m in fronts.items()
+            )
+            + ".</p>",
+        ]
+        if "GPU-hours" not in costs:
+            parts.append('<p class="meta">No run used a GPU, so GPU-hours are not plotted.</p>')
     parts.append("</section>")
 
     # convergence: one fit per group of runs that differ only in dp (a sweep over dp and

@@ -209,3 +209,12 @@ def test_rebuild_keeps_what_the_user_put_beside_the_report(runs, tmp_path):
     plain.mkdir()
     assert out.stat().st_mode == plain.stat().st_mode
     plain.rmdir()
+
+
+def test_report_of_failed_runs_only_plots_nothing(runs, tmp_path):
+    # an empty speed-error plot and "Pareto front (...): wall time [s]: ." were shown
+    failed = [r for r in runs if r["status"] == "failed"]
+    index = build_report("dambreak", failed, tmp_path / "r", lab_spec=SPEC)
+    page = parse(index)
+    assert "No ok run: nothing to plot" in page.text and "Pareto front" not in page.text
+    assert "figures/speed_vs_error.png" not in page.imgs
