@@ -43,6 +43,10 @@ SLURM_PROFILE = Path(__file__).with_name("profiles") / "slurm"
 #: provides (lj_planes, lj_boundary_particles, ...; inlets and outlets once core has them).
 V1_FEATURES: frozenset[str] = frozenset()
 
+#: Keys of params.json that neither preprocess nor solve reads (the validate stage and
+#: the report do): a change of them alone redoes the validate stage only.
+VALIDATION_ONLY = ("lab_spec", "lab_files", "note")
+
 
 def runs_root() -> Path:
     return Path(os.environ.get("HYDROSPH_RUNS", repo_root() / "runs"))
@@ -190,6 +194,11 @@ def prepare(
         if max_steps is not None:
             params["max_steps"] = max_steps
         write_if_changed(run_dir / "params.json", json.dumps(params, indent=2, sort_keys=True))
+        # What case.h5 and results.h5 depend on: params.json less what only the validate
+        # stage and the report read. It is the preprocess rule's input, so that editing
+        # a comparison window or the profile's note redoes the validation, not the solve.
+        case = {k: v for k, v in params.items() if k not in VALIDATION_ONLY}
+        write_if_changed(run_dir / "case_params.json", json.dumps(case, indent=2, sort_keys=True))
         on_gpu = gpus > 0 and loaded.study.backend != "cpu"
         # A GPU solve needs one host thread; a CPU solve takes what the study asks, or all.
         threads = 1 if on_gpu else (ex.threads or cores)

@@ -247,3 +247,32 @@ def test_report_of_unfinished_runs_is_a_message(world):
     assert out.stderr.startswith("hydrosph report: cannot build the report:\n")
     assert "run 'base' is not finished (stopped before stage solve)" in out.stderr
     assert not (tmp / "reports" / "enginetest").exists()
+
+
+def test_a_new_comparison_window_or_note_redoes_the_validation_only(world):
+    # params.json, the preprocess rule's input, holds the lab spec and the note too:
+    # editing a comparison's window or the profile's note redid the preprocess and the
+    # solve (hours on a GPU) for what only the validate stage and the report read
+    tmp, env = world
+    assert hydrosph(env, "study", "enginetest", "--no-progress").returncode == 0
+    runs = tmp / "runs" / "enginetest"
+    solved = (runs / "base" / "solve.json").stat().st_mtime
+    validated = (runs / "base" / "validate.json").stat().st_mtime
+    calls = len(solver_calls(tmp))
+    code = stamps(runs)
+    study = tmp / "studies" / "enginetest" / "study.yaml"
+    study.write_text(
+        study.read_text()
+        .replace("sim: {quantity: level, probe: g1}", "sim: {quantity: level, probe: g1}\n"
+                 "      window: [0.1, 0.4]", 1)
+        .replace("  quick:\n    backend: cpu", "  quick:\n    note: edited\n    backend: cpu", 1)
+    )  # fmt: skip
+    out = hydrosph(env, "study", "enginetest", "--no-progress")
+    assert out.returncode == 0, out.stdout + out.stderr
+    skip_if_code_changed(runs, code)
+    assert len(solver_calls(tmp)) == calls
+    assert (runs / "base" / "solve.json").stat().st_mtime == solved
+    assert (runs / "base" / "validate.json").stat().st_mtime > validated
+    metrics = json.loads((runs / "base" / "metrics.json").read_text())
+    assert metrics["comparisons"]["g1"]["t_end"] <= 0.4 + 1e-9
+    assert "edited" in (tmp / "reports" / "enginetest" / "index.html").read_text()
