@@ -16,8 +16,9 @@ are applied, not only quoted:
 - USACE: paddle displacement is in cm in the file (converted to m); its clock is 20 Hz,
   258-268 s, the gauges' clock (the readme's "25 Hz, 22-32 s" is wrong).
 
-Data root: ``$HYDROSPH_SHARED_DATA``, else the nearest ``shared/data`` found walking up
-from this package and from the current directory, else the copies in validation/data/.
+Data root: ``$HYDROSPH_SHARED_DATA`` (or ``$HYDROSPH_DATA``, hydrosph.workflows' name),
+else the nearest ``shared/data`` found walking up from this package and from the current
+directory, else the copies in validation/data/.
 """
 
 from __future__ import annotations
@@ -37,9 +38,19 @@ class LabDataError(FileNotFoundError):
     """A dataset or one of its files cannot be found or read; the message says where."""
 
 
+#: hydrosph.workflows checks a study's 'data:' files under $HYDROSPH_DATA and tells the
+#: user to set that one: the loaders must then read the same folder, not walk up to
+#: another copy (or fail naming HYDROSPH_SHARED_DATA).
+_DATA_VARS = ("HYDROSPH_SHARED_DATA", "HYDROSPH_DATA")
+
+
+def _data_env() -> str | None:
+    return next((os.environ[k] for k in _DATA_VARS if os.environ.get(k)), None)
+
+
 def data_roots() -> list[Path]:
     """Candidate data roots in the order they are searched."""
-    env = os.environ.get("HYDROSPH_SHARED_DATA")
+    env = _data_env()
     if env:
         return [Path(env)]
     roots: list[Path] = []
@@ -59,11 +70,11 @@ def dataset_dir(name: str) -> Path:
     for root in roots:
         if (root / name).is_dir():
             return root / name
-    env = os.environ.get("HYDROSPH_SHARED_DATA")
-    hint = f" (HYDROSPH_SHARED_DATA={env})" if env else ""
+    var = next((k for k in _DATA_VARS if os.environ.get(k)), None)
+    hint = f" ({var}={os.environ[var]})" if var else ""
     raise LabDataError(
         f"lab dataset {name!r} not found in {[str(r) for r in roots]}{hint}; "
-        "set HYDROSPH_SHARED_DATA to the folder holding the lab data"
+        "set HYDROSPH_SHARED_DATA (or HYDROSPH_DATA) to the folder holding the lab data"
     )
 
 

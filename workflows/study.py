@@ -57,7 +57,8 @@ def studies_dir() -> Path:
 
 def data_dir() -> Path:
     """The shared laboratory data (DESIGN.md: tests read them from ../shared/data)."""
-    env = os.environ.get("HYDROSPH_DATA")
+    # hydrosph.validation's loaders read $HYDROSPH_SHARED_DATA: either name moves both
+    env = os.environ.get("HYDROSPH_DATA") or os.environ.get("HYDROSPH_SHARED_DATA")
     if env:
         return Path(env)
     return repo_root().parent / "shared" / "data"

@@ -163,3 +163,14 @@ def test_every_variable_has_units_and_every_set_a_citation(name, kwargs):
         assert "units" in v.attrs and "long_name" in v.attrs, (name, v.name)
     assert ds.attrs["citation"] and ds.attrs["provenance"].endswith("PROVENANCE.txt")
     assert all(np.all(np.diff(ds[d].values) > 0) for d in ("time", "paddle_time") if d in ds.dims)
+
+
+def test_data_root_from_the_workflows_variable(tmp_path, monkeypatch):
+    # a study's files were checked under $HYDROSPH_DATA (and its message says to set
+    # that one) while the loaders ignored it and read another copy, or failed
+    shutil.copytree(dataset_dir("koshizuka_oka1996"), tmp_path / "koshizuka_oka1996")
+    monkeypatch.delenv("HYDROSPH_SHARED_DATA", raising=False)
+    monkeypatch.setenv("HYDROSPH_DATA", str(tmp_path))
+    assert str(tmp_path) in load_koshizuka_oka1996("dualsphysics").attrs["source_files"]
+    with pytest.raises(LabDataError, match=r"not found.*\(HYDROSPH_DATA="):
+        load_koshizuka_oka1996("pysph")

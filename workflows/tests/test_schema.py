@@ -6,7 +6,7 @@ import json
 import re
 
 import pytest
-from hydrosph.workflows.study import load_study
+from hydrosph.workflows.study import data_dir, load_study
 from hydrosph.workflows.units import to_si
 from hydrosph.workflows.yamlsrc import StudyError
 
@@ -216,3 +216,11 @@ def test_a_window_after_the_end_is_refused_before_any_run(studies):
     make_study(studies, **{"sim: {quantity: level, probe: g1}": (
         "sim: {quantity: level, probe: g1}\n      window: [0.2, 2.0]")})  # fmt: skip
     load_study("enginetest")  # a window that reaches past the end is fine
+
+
+def test_data_folder_from_either_variable(monkeypatch, tmp_path):
+    # hydrosph.validation reads $HYDROSPH_SHARED_DATA: setting that one alone moved the
+    # loaders but not the check of the study's 'data:' files
+    monkeypatch.delenv("HYDROSPH_DATA", raising=False)
+    monkeypatch.setenv("HYDROSPH_SHARED_DATA", str(tmp_path))
+    assert data_dir() == tmp_path
