@@ -465,7 +465,7 @@ def _page(
             f'<p class="meta">units of errors: {html.escape(units)}</p>',
             _analytic_note(c, ds, metrics, name),
             _table(
-                ["run id", *keys],
+                ["run id", *[_metric_header(k, units) for k in keys]],
                 [[rid, *[metrics[rid][name].get(k, "") for k in keys]] for rid in metrics],
                 "metrics",
             ),  # fmt: skip
@@ -611,6 +611,22 @@ def _analytic_note(c: Mapping, ds: xr.Dataset, metrics: Mapping, name: str) -> s
         f"{html.escape(span)}; relative_rmse = rmse / reference_scale, reference_scale = "
         "max |reference| over those samples.</p>"
     )
+
+
+# Metrics not in the comparison's units: the table said "units of errors: m" above a
+# peak_time_error and t_end in seconds and a dimensionless nrmse.
+_TIME_METRICS = frozenset({"peak_time_error", "t_start", "t_end"})
+_RATIO_METRICS = frozenset(
+    {"nrmse", "relative_rmse", "peak_relative_error", "band_fraction", "n_samples"}
+)
+
+
+def _metric_header(key: str, units: str) -> str:
+    """``rmse [m]``, ``peak_time_error [s]``, ``nrmse``: a column's unit in its header
+    (none where the comparison is non-dimensional, as the front's T and Z)."""
+    if key in _RATIO_METRICS or not units or units == "1":
+        return key
+    return f"{key} [{'s' if key in _TIME_METRICS else units}]"
 
 
 def _slug(name: str) -> str:

@@ -218,3 +218,10 @@ def test_report_of_failed_runs_only_plots_nothing(runs, tmp_path):
     page = parse(index)
     assert "No ok run: nothing to plot" in page.text and "Pareto front" not in page.text
     assert "figures/speed_vs_error.png" not in page.imgs
+
+
+def test_metric_columns_carry_their_units(report):
+    # "units of errors: Pa" stood above peak_time_error and t_end in s and nrmse in 1
+    text = report.read_text()
+    assert "<th>peak_time_error [s]</th>" in text and "<th>rmse [Pa]</th>" in text
+    assert "<th>nrmse</th>" in text and "<th>t_end [s]</th>" in text
