@@ -258,8 +258,9 @@ def _tuple_problem(err: dict, loc: tuple) -> tuple[tuple, str] | None:
         return None
     n = len(typing.get_args(tp))
     got = err.get("input")
+    flags = all(_unwrap(a) is bool for a in typing.get_args(tp))  # periodic: [x, y, z]
     shape = {2: " [t0, t1]" if loc[-1] == "window" else "", 3: " [x, y, z]"}.get(n, "")
-    text = f"expected a list of {n} numbers{shape}"
+    text = f"expected a list of {n} {'true/false values' if flags else 'numbers'}{shape}"
     if n == 3 and loc[0] == "probes":
         text += " (in a 2D study too, with y = 0)"
     if isinstance(got, list | tuple):

@@ -196,6 +196,8 @@ def test_a_list_given_by_set_is_blamed_on_the_set(studies):
     msg = refused(studies, sets=["physics.gravity=[0,-9.81]"])
     assert msg.startswith("--set physics.gravity=[0,-9.81]: physics.gravity: expected a list")
     assert "study.yaml" not in msg
+    msg = refused(studies, sets=["physics.periodic=[true,false]"])
+    assert "physics.periodic: expected a list of 3 true/false values [x, y, z], got 2" in msg
 
 
 def test_a_check_of_the_whole_study_names_the_field_and_its_line(studies):
