@@ -336,8 +336,20 @@ def run_study(
     report_html = reports_dir / loaded.name / "index.html" if wants_report else None
     cores = cores or os.cpu_count() or 1
     gpus = detect_gpus() if executor == "local" else 0
+    # A bad executor or site profile is refused before anything is written: it used to
+    # come after the run folders and runs.json, so "nothing ran" left new run folders and
+    # a manifest that `hydrosph report` then took for the last invocation.
+    cmd = snakemake_command(
+        root,
+        root / ".workflow.json",
+        executor=executor,
+        cores=cores,
+        gpus=gpus,
+        jobs=jobs,
+        site_profile=site_profile,
+    )
     with StudyLock(root):
-        cfg = prepare(
+        prepare(  # writes the .workflow.json the command names
             loaded,
             runs,
             root,
@@ -353,15 +365,6 @@ def run_study(
             # Transient failures (out of memory, no device, killed) are redone by
             # themselves; deterministic ones (bad input, blow-up) on --retry-failed.
             clear_failed(root / run.run_id, only_retryable=not retry_failed)
-        cmd = snakemake_command(
-            root,
-            cfg,
-            executor=executor,
-            cores=cores,
-            gpus=gpus,
-            jobs=jobs,
-            site_profile=site_profile,
-        )
         log = root / "snakemake.log"
         rc = _run_with_progress(
             cmd, log, root, [r.run_id for r in runs], progress, console, timeout

@@ -276,3 +276,12 @@ def test_a_new_comparison_window_or_note_redoes_the_validation_only(world):
     metrics = json.loads((runs / "base" / "metrics.json").read_text())
     assert metrics["comparisons"]["g1"]["t_end"] <= 0.4 + 1e-9
     assert "edited" in (tmp / "reports" / "enginetest" / "index.html").read_text()
+
+
+def test_a_refused_site_profile_writes_nothing(world, tmp_path):
+    # "study refused, nothing ran" came after the run folders and runs.json were written
+    tmp, env = world
+    out = hydrosph(env, "sweep", "enginetest", "--executor", "slurm", "--site-profile",
+                   str(tmp_path / "nowhere"))  # fmt: skip
+    assert out.returncode == 2 and "no config.yaml" in out.stderr
+    assert not (tmp / "runs").exists()
