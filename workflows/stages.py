@@ -503,15 +503,28 @@ def stage_postprocess(run_dir: Path, params: dict, say) -> dict:
 def stage_validate(run_dir: Path, params: dict, say) -> dict:
     compute_run_metrics = _need("hydrosph.validation", "compute_run_metrics")
 
+    time_overlap_error = _need("hydrosph.validation", "TimeOverlapError")
+
     spec = params.get("lab_spec") or {"comparisons": []}
     if spec["comparisons"]:
         # the run's parameters and /config: what analytic references are evaluated with
-        metrics = compute_run_metrics(
-            run_dir / "results.h5",
-            spec,
-            parameters=params.get("parameters"),
-            config=params.get("config"),
-        )
+        try:
+            metrics = compute_run_metrics(
+                run_dir / "results.h5",
+                spec,
+                parameters=params.get("parameters"),
+                config=params.get("config"),
+            )
+        except time_overlap_error as exc:
+            if not params.get("max_steps"):
+                raise
+            # --max-steps (a smoke test) stopped the solve before the compared times:
+            # say that, not only "fewer than 2 samples inside the window"
+            raise StageFailed(
+                f"the solve was cut at max_steps = {params['max_steps']} before the compared "
+                f"times ({exc}); run without --max-steps to compare, or with --until solve "
+                "for a smoke test"
+            ) from None
     else:
         metrics = {"comparisons": {}, "note": "the study defines no lab comparison"}
     write_json(run_dir / "metrics.json", _jsonable(metrics))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from hydrosph.postprocess.testing import write_synthetic_results
 from hydrosph.workflows import cli, stages
 
 SCENE_READING_A_FILE = """\
@@ -25,7 +26,7 @@ def build_scene(p):
 """
 
 
-def _params(study_dir, run_id="base"):
+def _params(study_dir, run_id="base", max_steps=None):
     config = {"dp": 0.1, "h": 0.13, "dimension": 2, "t_end": 1.0, "output_interval": 0.5}
     config["probe_interval"] = 0.1
     return {
@@ -37,6 +38,7 @@ def _params(study_dir, run_id="base"):
         "config": config,
         "derivation": "",
         "probes": {},
+        "max_steps": max_steps,
     }
 
 
@@ -121,3 +123,25 @@ def test_summary_does_not_count_a_stopped_run_as_ok(capsys):
         None,
     )
     assert "1/2 runs ok (1 stopped before the end)." in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("max_steps", [None, 50])
+def test_validate_of_a_run_cut_by_max_steps_says_so(tmp_path, max_steps):
+    # a smoke test with --max-steps failed with "fewer than 2 samples inside the window"
+    # alone, which reads like a broken solver or study
+    run_dir = tmp_path / "base"
+    run_dir.mkdir()
+    write_synthetic_results(run_dir / "results.h5", t_end=0.2, gauges={"g1": (0.1, 0, 0)})
+    params = _params(tmp_path, max_steps=max_steps)
+    params["lab_spec"] = {"comparisons": [{
+        "name": "g1", "sim": {"quantity": "level", "probe": "g1"},
+        "analytic": {"reference": "hydrostatic_level", "depth": 0.5}, "window": [3.0, 9.0],
+    }]}  # fmt: skip
+    for stage in ("preprocess", "solve", "postprocess"):
+        (run_dir / f"{stage}.json").write_text(json.dumps({"stage": stage, "status": "ok"}))
+    (run_dir / "params.json").write_text(json.dumps(params))
+    assert stages.run_stage("validate", run_dir) == 0
+    marker = json.loads((run_dir / "validate.json").read_text())
+    assert marker["status"] == "failed" and "fewer than 2 samples" in marker["message"]
+    cut = "the solve was cut at max_steps = 50 before the compared times"
+    assert (cut in marker["message"]) == bool(max_steps)
