@@ -275,8 +275,19 @@ def stage_preprocess(run_dir: Path, params: dict, say: Callable[[str], None]) ->
     p = Params(params)
     # Relative file names in scene.py (Mesh("weir.stl"), DEM("bed.asc")) mean the study
     # folder, as study.yaml's `inputs` do; the stage itself runs in runs/<study>/.
-    with contextlib.chdir(study_dir):
+    with contextlib.chdir(study_dir), _reads_in(study_dir) as read:
         scene = module.build_scene(p)
+    # A file of the study that scene.py reads but `inputs` does not list is no rule
+    # input and not hashed into params.json: editing it (the weir's STL) redid nothing
+    # and the old results stood as the new geometry's.
+    listed = {(study_dir / rel).resolve() for rel in params.get("inputs", {})}
+    unlisted = sorted(str(f.relative_to(study_dir.resolve())) for f in read - listed)
+    if unlisted:
+        raise StageFailed(
+            f"{study_dir / 'scene.py'} reads {', '.join(unlisted)}, which study.yaml's "
+            "inputs does not list; expected every file scene.py reads in inputs, so that "
+            "a change of it redoes the run"
+        )
     probes = params.get("probes", {})
     for name, g in probes.get("gauges", {}).items():
         scene.gauge(name, g["x"], y=g["y"], z_min=g["z_min"], z_max=g["z_max"])
@@ -293,6 +304,38 @@ def stage_preprocess(run_dir: Path, params: dict, say: Callable[[str], None]) ->
     summary = scene.write_case(case, physics)
     say(f"wrote {case}: {summary}")
     return {"case": str(case), "summary": _jsonable(summary)}
+
+
+@contextlib.contextmanager
+def _reads_in(folder: Path):
+    """The data files under ``folder`` opened for reading while the block runs (Python's
+    ``open`` audit event: meshio, numpy and plain open; not what HDF5's C library opens)."""
+    root = Path(folder).resolve()
+    read: set[Path] = set()
+    active = True
+
+    def hook(event, args):
+        if event != "open" or not active:
+            return
+        try:
+            path, mode, flags = args
+            if path is None or isinstance(path, int):
+                return
+            if (mode and any(c in mode for c in "wax+")) or (
+                mode is None and flags & (os.O_WRONLY | os.O_RDWR)
+            ):
+                return
+            f = Path(os.fsdecode(path)).resolve()
+            if f.is_relative_to(root) and f.suffix not in (".py", ".pyc") and f.is_file():
+                read.add(f)
+        except Exception:  # noqa: BLE001, S110 (an audit hook must never raise)
+            pass
+
+    sys.addaudithook(hook)  # cannot be removed: `active` ends it (the stage exits soon)
+    try:
+        yield read
+    finally:
+        active = False
 
 
 def _jsonable(obj):

@@ -51,12 +51,30 @@ def test_preprocess_reads_relative_files_from_the_study_folder(tmp_path, monkeyp
     (study / "bed.txt").write_text("bed")
     run_dir = tmp_path / "runs" / "s" / "base"
     run_dir.mkdir(parents=True)
-    (run_dir / "params.json").write_text(json.dumps(_params(study)))
+    params = dict(_params(study), inputs={"scene.py": "0", "bed.txt": "0"})
+    (run_dir / "params.json").write_text(json.dumps(params))
     monkeypatch.chdir(run_dir.parent)
     assert stages.run_stage("preprocess", run_dir) == 0
     marker = json.loads((run_dir / "preprocess.json").read_text())
     assert marker["status"] == "ok", marker
     assert (run_dir / "case.h5").read_text() == "bed"
+
+
+def test_preprocess_refuses_a_file_scene_py_reads_that_inputs_does_not_list(tmp_path):
+    # not a rule input nor hashed: editing it redid nothing, old results stood
+    study = tmp_path / "study"
+    study.mkdir()
+    (study / "scene.py").write_text(SCENE_READING_A_FILE)
+    (study / "bed.txt").write_text("bed")
+    run_dir = tmp_path / "base"
+    run_dir.mkdir()
+    params = dict(_params(study), inputs={"scene.py": "0"})
+    (run_dir / "params.json").write_text(json.dumps(params))
+    assert stages.run_stage("preprocess", run_dir) == 0
+    marker = json.loads((run_dir / "preprocess.json").read_text())
+    assert marker["status"] == "failed" and not marker.get("retry")
+    assert "scene.py reads bed.txt, which study.yaml's inputs does not list" in marker["message"]
+    assert not (run_dir / "case.h5").exists()
 
 
 def test_interrupted_stage_says_so_in_its_log_and_leaves_no_marker(tmp_path, monkeypatch):
