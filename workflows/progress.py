@@ -116,5 +116,12 @@ class Progress:
             state, detail = st
             if self.last.get(rid) != st and state != "waiting":
                 tail = f": {detail}" if detail else ""
-                self.console.print(f"[{self._summary(states)}] {rid} {state}{tail}")
+                # plain text, one line: rich took "[runs done 0/1 (5 s)]" for markup and
+                # dropped it, and wrapped the solver's line at 80 columns in a log
+                self.console.print(
+                    f"[{self._summary(states)}] {rid} {state}{tail}",
+                    markup=False,
+                    highlight=False,
+                    soft_wrap=True,
+                )
         self.last = states

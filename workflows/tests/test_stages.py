@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import io
 import json
 
 import pytest
 from hydrosph.postprocess.testing import write_synthetic_results
 from hydrosph.workflows import cli, stages
+from hydrosph.workflows.progress import Progress
+from rich.console import Console
 
 SCENE_READING_A_FILE = """\
 from pathlib import Path
@@ -163,3 +166,20 @@ def test_validate_of_a_run_cut_by_max_steps_says_so(tmp_path, max_steps):
     assert marker["status"] == "failed" and "fewer than 2 samples" in marker["message"]
     cut = "the solve was cut at max_steps = 50 before the compared times"
     assert (cut in marker["message"]) == bool(max_steps)
+
+
+def test_progress_in_a_log_keeps_its_prefix_and_one_line_per_update(tmp_path):
+    # rich read "[runs done 0/1 (0 s)]" as markup and dropped it, and wrapped the
+    # solver's progress line at 80 columns when the output is a file
+    run = tmp_path / "base"
+    run.mkdir()
+    out = io.StringIO()
+    display = Progress(tmp_path, ["base"], console=Console(file=out, width=40))
+    (run / "preprocess.json").write_text(json.dumps({"status": "ok"}))
+    (run / "solve.log").write_text("")
+    line = "t = 0.2477 / 1 s  step 469  dt 0.000509 s  46.9 steps/s  ETA 00:00:30"
+    (run / "solve.progress").write_text(line + "\n")
+    display.update()
+    assert out.getvalue().startswith("[runs done 0/1 (")
+    assert out.getvalue().rstrip("\n").endswith(f"] base solve: {line}")
+    assert out.getvalue().count("\n") == 1
