@@ -243,12 +243,23 @@ def build_report(
         )  # fmt: skip
         (tmp / "index.html").write_text(page, encoding="utf-8")
         _summary_csv(tmp / "summary.csv", runs, comps, metrics)
+        # mkdtemp makes the folder 0700: the report is for colleagues too, so it gets
+        # the mode of a plain mkdir
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)
         old = None
         if out_dir.exists():
             old = out_dir.with_name(f".{out_dir.name}.old-{os.getpid()}")
             os.replace(out_dir, old)
         os.replace(tmp, out_dir)
         if old is not None:
+            # What the user put beside the report (notes, figures of their own) stays;
+            # only what the report writes is replaced. Until this is done it is in
+            # `old`, which is removed only afterwards.
+            for entry in old.iterdir():
+                if not (out_dir / entry.name).exists():
+                    os.replace(entry, out_dir / entry.name)
             shutil.rmtree(old, ignore_errors=True)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -378,17 +389,22 @@ def _page(
                 "message",
             ],
             [
+                # an empty cell, not "None": the workflow's run records carry message,
+                # device, ... as None where a run has none (an ok run has no message)
                 [
-                    r["run_id"],
-                    r["status"],
-                    *[r["params"].get(p, "") for p in param_names],
-                    r.get("wall_time", ""),
-                    gpu_hours(r) if r["status"] == "ok" else "",
-                    r.get("particle_steps_per_second", ""),
-                    r.get("device", ""),
-                    r.get("backend", ""),
-                    r.get("code_version", ""),
-                    r.get("message", ""),
+                    "" if v is None else v
+                    for v in [
+                        r["run_id"],
+                        r["status"],
+                        *[r["params"].get(p, "") for p in param_names],
+                        r.get("wall_time", ""),
+                        gpu_hours(r) if r["status"] == "ok" else "",
+                        r.get("particle_steps_per_second", ""),
+                        r.get("device", ""),
+                        r.get("backend", ""),
+                        r.get("code_version", ""),
+                        r.get("message", ""),
+                    ]
                 ]
                 for r in runs
             ],
@@ -449,7 +465,7 @@ def _page(
             f'<p class="meta">units of errors: {html.escape(units)}</p>',
             _analytic_note(c, ds, metrics, name),
             _table(
-                ["run id", *keys],
+                ["run id", *[_metric_header(k, units) for k in keys]],
                 [[rid, *[metrics[rid][name].get(k, "") for k in keys]] for rid in metrics],
                 "metrics",
             ),  # fmt: skip
@@ -475,30 +491,35 @@ def _page(
     parts.append('<section id="speed-error"><h2>Speed against error</h2>')
     rids = [r["run_id"] for r in ok]
     err = np.array([float(metrics[rid][err_name][err_metric]) for rid in rids])
-    wall = np.array([float(r["wall_time"]) for r in ok])
-    gpuh = np.array([gpu_hours(r) for r in ok])
-    costs = {"wall time [s]": wall}
-    if np.any(gpuh > 0):
-        costs["GPU-hours"] = gpuh
-    fronts = {k: pareto_front(v, err) for k, v in costs.items()}
-    figures.speed_error_figure(
-        costs, err, fronts, labels=rids, error_label=f"{err_name} {err_metric}",
-        title=f"{study}: cost against {err_name} {err_metric}", path=figdir / "speed_vs_error.png",
-    )  # fmt: skip
-    parts += [
-        _figure(
-            "speed_vs_error.png",
-            f"wall time and GPU-hours against {err_name} {err_metric}; Pareto front marked",
-        ),  # fmt: skip
-        "<p>Pareto front (no other run is both cheaper and more accurate): "
-        + "; ".join(
-            f"{html.escape(k)}: {html.escape(', '.join(np.array(rids)[m]))}"
-            for k, m in fronts.items()
-        )
-        + ".</p>",
-    ]
-    if "GPU-hours" not in costs:
-        parts.append('<p class="meta">No run used a GPU, so GPU-hours are not plotted.</p>')
+    if not ok:
+        # every run failed: an empty plot and "Pareto front: wall time [s]: ." said nothing
+        parts.append("<p>No ok run: nothing to plot (the failures are listed above).</p>")
+    else:
+        wall = np.array([float(r["wall_time"]) for r in ok])
+        gpuh = np.array([gpu_hours(r) for r in ok])
+        costs = {"wall time [s]": wall}
+        if np.any(gpuh > 0):
+            costs["GPU-hours"] = gpuh
+        fronts = {k: pareto_front(v, err) for k, v in costs.items()}
+        figures.speed_error_figure(
+            costs, err, fronts, labels=rids, error_label=f"{err_name} {err_metric}",
+            title=f"{study}: cost against {err_name} {err_metric}",
+            path=figdir / "speed_vs_error.png",
+        )  # fmt: skip
+        parts += [
+            _figure(
+                "speed_vs_error.png",
+                f"wall time and GPU-hours against {err_name} {err_metric}; Pareto front marked",
+            ),  # fmt: skip
+            "<p>Pareto front (no other run is both cheaper and more accurate): "
+            + "; ".join(
+                f"{html.escape(k)}: {html.escape(', '.join(np.array(rids)[m]))}"
+                for k, m in fronts.items()
+            )
+            + ".</p>",
+        ]
+        if "GPU-hours" not in costs:
+            parts.append('<p class="meta">No run used a GPU, so GPU-hours are not plotted.</p>')
     parts.append("</section>")
 
     # convergence: one fit per group of runs that differ only in dp (a sweep over dp and
@@ -532,12 +553,32 @@ def _page(
                 "convergence",
             ),
         ]
+        # An order fitted to two runs, or a negative one, read as a converged result:
+        # say what such a number means.
+        two = [k for k, f in fits.items() if len(f["dp"]) == 2]
+        if two:
+            parts.append(
+                '<p class="meta">Two runs only (' + html.escape("; ".join(two)) + "): the "
+                "line passes through both points, so R² = 1 says nothing about the fit; a "
+                "third dp is needed to judge it.</p>"
+            )
+        worse = [k for k, f in fits.items() if f["order"] <= 0]
+        if worse:
+            parts.append(
+                '<p class="warn">Order p &le; 0 (' + html.escape("; ".join(worse)) + "): the "
+                f"error did not decrease as {html.escape(dp_param)} was refined, so these "
+                "runs are not in the range where the error converges (or another error, "
+                "e.g. of the lab data or the time window, dominates).</p>"
+            )
     else:
-        have = {k: sorted({d for d, _ in v}) for k, v in groups.items()}
+        have = "; ".join(
+            f"{k}: {dp_param} " + ", ".join(_fmt(d) for d in sorted({d for d, _ in v}))
+            for k, v in groups.items()
+        )
         parts.append(
             f"<p>No convergence plot: it needs two or more ok runs that differ only in "
-            f"parameter <code>{html.escape(dp_param)}</code>, with positive error; this "
-            f"study has {html.escape(str(have))}.</p>"
+            f"parameter <code>{html.escape(dp_param)}</code>, with positive error; the ok "
+            f"runs have {html.escape(have or 'none')}.</p>"
         )
     parts.append("</section>")
 
@@ -570,6 +611,22 @@ def _analytic_note(c: Mapping, ds: xr.Dataset, metrics: Mapping, name: str) -> s
         f"{html.escape(span)}; relative_rmse = rmse / reference_scale, reference_scale = "
         "max |reference| over those samples.</p>"
     )
+
+
+# Metrics not in the comparison's units: the table said "units of errors: m" above a
+# peak_time_error and t_end in seconds and a dimensionless nrmse.
+_TIME_METRICS = frozenset({"peak_time_error", "t_start", "t_end"})
+_RATIO_METRICS = frozenset(
+    {"nrmse", "relative_rmse", "peak_relative_error", "band_fraction", "n_samples"}
+)
+
+
+def _metric_header(key: str, units: str) -> str:
+    """``rmse [m]``, ``peak_time_error [s]``, ``nrmse``: a column's unit in its header
+    (none where the comparison is non-dimensional, as the front's T and Z)."""
+    if key in _RATIO_METRICS or not units or units == "1":
+        return key
+    return f"{key} [{'s' if key in _TIME_METRICS else units}]"
 
 
 def _slug(name: str) -> str:

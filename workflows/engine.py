@@ -43,6 +43,10 @@ SLURM_PROFILE = Path(__file__).with_name("profiles") / "slurm"
 #: provides (lj_planes, lj_boundary_particles, ...; inlets and outlets once core has them).
 V1_FEATURES: frozenset[str] = frozenset()
 
+#: Keys of params.json that neither preprocess nor solve reads (the validate stage and
+#: the report do): a change of them alone redoes the validate stage only.
+VALIDATION_ONLY = ("lab_spec", "lab_files", "note")
+
 
 def runs_root() -> Path:
     return Path(os.environ.get("HYDROSPH_RUNS", repo_root() / "runs"))
@@ -190,6 +194,11 @@ def prepare(
         if max_steps is not None:
             params["max_steps"] = max_steps
         write_if_changed(run_dir / "params.json", json.dumps(params, indent=2, sort_keys=True))
+        # What case.h5 and results.h5 depend on: params.json less what only the validate
+        # stage and the report read. It is the preprocess rule's input, so that editing
+        # a comparison window or the profile's note redoes the validation, not the solve.
+        case = {k: v for k, v in params.items() if k not in VALIDATION_ONLY}
+        write_if_changed(run_dir / "case_params.json", json.dumps(case, indent=2, sort_keys=True))
         on_gpu = gpus > 0 and loaded.study.backend != "cpu"
         # A GPU solve needs one host thread; a CPU solve takes what the study asks, or all.
         threads = 1 if on_gpu else (ex.threads or cores)
@@ -210,6 +219,9 @@ def prepare(
         write_if_changed(root / ".stamps" / name, digest + "\n")
     manifest = {
         "study": loaded.name,
+        # where study.yaml is: a study given by path is not under studies/, and the
+        # report (a Snakemake job, or `hydrosph report NAME`) must load the same one
+        "study_dir": str(loaded.directory),
         "profile": loaded.profile,
         "sets": loaded.sets,
         "title": loaded.study.title,
@@ -324,8 +336,20 @@ def run_study(
     report_html = reports_dir / loaded.name / "index.html" if wants_report else None
     cores = cores or os.cpu_count() or 1
     gpus = detect_gpus() if executor == "local" else 0
+    # A bad executor or site profile is refused before anything is written: it used to
+    # come after the run folders and runs.json, so "nothing ran" left new run folders and
+    # a manifest that `hydrosph report` then took for the last invocation.
+    cmd = snakemake_command(
+        root,
+        root / ".workflow.json",
+        executor=executor,
+        cores=cores,
+        gpus=gpus,
+        jobs=jobs,
+        site_profile=site_profile,
+    )
     with StudyLock(root):
-        cfg = prepare(
+        prepare(  # writes the .workflow.json the command names
             loaded,
             runs,
             root,
@@ -341,15 +365,6 @@ def run_study(
             # Transient failures (out of memory, no device, killed) are redone by
             # themselves; deterministic ones (bad input, blow-up) on --retry-failed.
             clear_failed(root / run.run_id, only_retryable=not retry_failed)
-        cmd = snakemake_command(
-            root,
-            cfg,
-            executor=executor,
-            cores=cores,
-            gpus=gpus,
-            jobs=jobs,
-            site_profile=site_profile,
-        )
         log = root / "snakemake.log"
         rc = _run_with_progress(
             cmd, log, root, [r.run_id for r in runs], progress, console, timeout
@@ -399,6 +414,9 @@ def make_report(
     """Build reports/<study>/ over the runs of the study's last invocation (runs.json)."""
     runs_dir = Path(runs_dir or runs_root())
     reports_dir = Path(reports_dir or reports_root())
+    if (Path(name) / "study.yaml").is_file():
+        # given by path, as `hydrosph study ./my_study` was: its runs are under its name
+        name = Path(name).resolve().name
     root = runs_dir / name
     manifest_path = root / "runs.json"
     if not manifest_path.exists():
@@ -407,14 +425,26 @@ def make_report(
         )
     manifest = read_json(manifest_path)
     records = [run_record(root / rid) for rid in manifest["runs"]]
+    # A run stopped by --until or an interruption has no results to report yet (the
+    # report refused it with a traceback: "status 'incomplete' is not 'ok' or 'failed'").
+    unfinished = [r for r in records if r["status"] == "incomplete"]
+    if unfinished:
+        raise StudyError(
+            [f"{root / r['run_id']}: run {r['run_id']!r} is not finished ({r['message']})"
+             for r in unfinished]
+            + ["expected every run of the last invocation finished; run the `hydrosph "
+               "study` or `sweep` that started them again (without --until) to finish them"]
+        )  # fmt: skip
     try:
-        from hydrosph.validation import build_report  # noqa: PLC0415
+        from hydrosph.validation import ReportError, build_report  # noqa: PLC0415
     except ImportError as exc:
         raise StudyError(
             f"hydrosph.validation.build_report is not available ({exc}); the report "
             "cannot be built yet"
         ) from None
-    loaded = load_study(name, manifest["profile"], manifest.get("sets", ()))
+    loaded = load_study(
+        manifest.get("study_dir") or name, manifest["profile"], manifest.get("sets", ())
+    )
     study = loaded.study
     spec = study.lab_data.lab_spec()
     if not spec["comparisons"]:
@@ -427,17 +457,20 @@ def make_report(
     description = "\n\n".join(
         x for x in (study.description, f"Validates: {study.validates}", study.note) if x
     )
-    html = build_report(
-        name,
-        records,
-        out_dir,
-        lab_spec=spec,
-        description=description,
-        title=study.title,
-        error_metric=study.report.error_metric,
-        dp_param="dp",
-        velocity_field=study.report.velocity_field,
-    )
+    try:
+        html = build_report(
+            name,
+            records,
+            out_dir,
+            lab_spec=spec,
+            description=description,
+            title=study.title,
+            error_metric=study.report.error_metric,
+            dp_param="dp",
+            velocity_field=study.report.velocity_field,
+        )
+    except ReportError as exc:  # it names the run and the problem; no traceback
+        raise StudyError(f"{out_dir}: {exc}") from None
     return Path(html), records
 
 

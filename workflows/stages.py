@@ -239,17 +239,31 @@ def run_stage(stage: str, run_dir: str | os.PathLike) -> int:
                 say(f"cannot run: {exc}")
                 print(f"hydrosph stage {stage}: {exc}", file=sys.stderr)
                 return 1
+            except KeyboardInterrupt:
+                # no marker: the log says why it ends here, and the stage is redone
+                say(f"interrupted after {time.time() - t0:.1f} s; redone by the next run")
+                raise
             except Exception as exc:  # a bug or bad input in scene.py etc.: report it
                 say(traceback.format_exc())
                 record.update(
                     status="failed",
                     failed_stage=stage,
-                    message=f"{type(exc).__name__}: {exc}",
+                    message=f"{type(exc).__name__}: {exc}{_scene_line(exc, params)}",
                 )
         record["wall_time"] = time.time() - t0
         say(f"{stage}: {record['status']} in {record['wall_time']:.1f} s")
     write_json(marker, record)
     return 0
+
+
+def _scene_line(exc: BaseException, params: dict) -> str:
+    """' (at /…/scene.py:17)' when the error arose in the study's scene.py: the message
+    alone ("scene parameter 'H' is not declared") does not say where to look."""
+    scene = str(Path(params.get("study_dir", "")) / "scene.py")
+    if isinstance(exc, SyntaxError) and exc.filename == scene:
+        return f" (at {scene}:{exc.lineno})"
+    lines = [f.lineno for f in traceback.extract_tb(exc.__traceback__) if f.filename == scene]
+    return f" (at {scene}:{lines[-1]})" if lines else ""
 
 
 # ---------------------------------------------------------------- preprocess
@@ -259,7 +273,21 @@ def stage_preprocess(run_dir: Path, params: dict, say: Callable[[str], None]) ->
     study_dir = Path(params["study_dir"])
     module = load_scene_module(study_dir)
     p = Params(params)
-    scene = module.build_scene(p)
+    # Relative file names in scene.py (Mesh("weir.stl"), DEM("bed.asc")) mean the study
+    # folder, as study.yaml's `inputs` do; the stage itself runs in runs/<study>/.
+    with contextlib.chdir(study_dir), _reads_in(study_dir) as read:
+        scene = module.build_scene(p)
+    # A file of the study that scene.py reads but `inputs` does not list is no rule
+    # input and not hashed into params.json: editing it (the weir's STL) redid nothing
+    # and the old results stood as the new geometry's.
+    listed = {(study_dir / rel).resolve() for rel in params.get("inputs", {})}
+    unlisted = sorted(str(f.relative_to(study_dir.resolve())) for f in read - listed)
+    if unlisted:
+        raise StageFailed(
+            f"{study_dir / 'scene.py'} reads {', '.join(unlisted)}, which study.yaml's "
+            "inputs does not list; expected every file scene.py reads in inputs, so that "
+            "a change of it redoes the run"
+        )
     probes = params.get("probes", {})
     for name, g in probes.get("gauges", {}).items():
         scene.gauge(name, g["x"], y=g["y"], z_min=g["z_min"], z_max=g["z_max"])
@@ -276,6 +304,38 @@ def stage_preprocess(run_dir: Path, params: dict, say: Callable[[str], None]) ->
     summary = scene.write_case(case, physics)
     say(f"wrote {case}: {summary}")
     return {"case": str(case), "summary": _jsonable(summary)}
+
+
+@contextlib.contextmanager
+def _reads_in(folder: Path):
+    """The data files under ``folder`` opened for reading while the block runs (Python's
+    ``open`` audit event: meshio, numpy and plain open; not what HDF5's C library opens)."""
+    root = Path(folder).resolve()
+    read: set[Path] = set()
+    active = True
+
+    def hook(event, args):
+        if event != "open" or not active:
+            return
+        try:
+            path, mode, flags = args
+            if path is None or isinstance(path, int):
+                return
+            if (mode and any(c in mode for c in "wax+")) or (
+                mode is None and flags & (os.O_WRONLY | os.O_RDWR)
+            ):
+                return
+            f = Path(os.fsdecode(path)).resolve()
+            if f.is_relative_to(root) and f.suffix not in (".py", ".pyc") and f.is_file():
+                read.add(f)
+        except Exception:  # noqa: BLE001, S110 (an audit hook must never raise)
+            pass
+
+    sys.addaudithook(hook)  # cannot be removed: `active` ends it (the stage exits soon)
+    try:
+        yield read
+    finally:
+        active = False
 
 
 def _jsonable(obj):
@@ -486,15 +546,28 @@ def stage_postprocess(run_dir: Path, params: dict, say) -> dict:
 def stage_validate(run_dir: Path, params: dict, say) -> dict:
     compute_run_metrics = _need("hydrosph.validation", "compute_run_metrics")
 
+    time_overlap_error = _need("hydrosph.validation", "TimeOverlapError")
+
     spec = params.get("lab_spec") or {"comparisons": []}
     if spec["comparisons"]:
         # the run's parameters and /config: what analytic references are evaluated with
-        metrics = compute_run_metrics(
-            run_dir / "results.h5",
-            spec,
-            parameters=params.get("parameters"),
-            config=params.get("config"),
-        )
+        try:
+            metrics = compute_run_metrics(
+                run_dir / "results.h5",
+                spec,
+                parameters=params.get("parameters"),
+                config=params.get("config"),
+            )
+        except time_overlap_error as exc:
+            if not params.get("max_steps"):
+                raise
+            # --max-steps (a smoke test) stopped the solve before the compared times:
+            # say that, not only "fewer than 2 samples inside the window"
+            raise StageFailed(
+                f"the solve was cut at max_steps = {params['max_steps']} before the compared "
+                f"times ({exc}); run without --max-steps to compare, or with --until solve "
+                "for a smoke test"
+            ) from None
     else:
         metrics = {"comparisons": {}, "note": "the study defines no lab comparison"}
     write_json(run_dir / "metrics.json", _jsonable(metrics))

@@ -162,3 +162,66 @@ def test_convergence_is_fitted_per_group_of_other_parameters(runs, tmp_path):
     page = parse(index)
     assert page.tables[-2] == "convergence"
     assert "c0_factor=10" in page.text and "c0_factor=20" in page.text
+
+
+def test_runs_table_shows_no_none(runs, tmp_path):
+    # hydrosph.workflows' run records say message None for an ok run, device and code
+    # version None for a run that failed before solving: the table showed "None" there
+    given = [dict(r) for r in runs]
+    for r in given:
+        r.setdefault("message", None)
+        if r["status"] == "failed":
+            r.update(device=None, code_version=None, wall_time=None)
+    index = build_report("dambreak", given, tmp_path / "r", lab_spec=SPEC)
+    runs_table = index.read_text().split('<table class="runs">')[1].split("</table>")[0]
+    assert "None" not in runs_table
+
+
+def test_convergence_of_two_runs_or_of_a_negative_order_is_explained(runs, tmp_path):
+    # two runs always give R² = 1, and an error that grew as dp shrank gave a negative
+    # "order" without a word: both read like a converged result
+    two = [r for r in runs if r["status"] == "ok"][:2]
+    (d0, d1) = (r["params"]["dp"] for r in two)
+    swapped = [dict(two[0], params=dict(two[0]["params"], dp=d1)),
+               dict(two[1], params=dict(two[1]["params"], dp=d0))]  # fmt: skip
+    warned = []
+    for i, given in enumerate((two, swapped)):
+        text = parse(build_report("dambreak", given, tmp_path / f"r{i}", lab_spec=SPEC)).text
+        assert "Two runs only" in text and "R² = 1 says nothing" in text
+        warned.append("the error did not decrease" in text)
+    assert sorted(warned) == [False, True]  # swapping dp flips the sign of the order
+
+
+def test_rebuild_keeps_what_the_user_put_beside_the_report(runs, tmp_path):
+    # every rebuild (each `hydrosph study`) replaced reports/<study>/ as a whole: notes
+    # and figures an engineer kept there were gone; and the folder was 0700 (mkdtemp)
+    out = tmp_path / "dambreak"
+    build_report("dambreak", runs[:1], out, lab_spec={"comparisons": [FRONT]})
+    (out / "notes.txt").write_text("flume 2 run on Monday")
+    (out / "mine").mkdir()
+    (out / "mine" / "photo.png").write_bytes(b"png")
+    build_report("dambreak", runs[:2], out, lab_spec={"comparisons": [FRONT]})
+    assert (out / "notes.txt").read_text() == "flume 2 run on Monday"
+    assert (out / "mine" / "photo.png").read_bytes() == b"png"
+    assert "r-dp010" in (out / "index.html").read_text()  # the new report
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dambreak"]  # no .old- left
+    plain = tmp_path / "plain"
+    plain.mkdir()
+    assert out.stat().st_mode == plain.stat().st_mode
+    plain.rmdir()
+
+
+def test_report_of_failed_runs_only_plots_nothing(runs, tmp_path):
+    # an empty speed-error plot and "Pareto front (...): wall time [s]: ." were shown
+    failed = [r for r in runs if r["status"] == "failed"]
+    index = build_report("dambreak", failed, tmp_path / "r", lab_spec=SPEC)
+    page = parse(index)
+    assert "No ok run: nothing to plot" in page.text and "Pareto front" not in page.text
+    assert "figures/speed_vs_error.png" not in page.imgs
+
+
+def test_metric_columns_carry_their_units(report):
+    # "units of errors: Pa" stood above peak_time_error and t_end in s and nrmse in 1
+    text = report.read_text()
+    assert "<th>peak_time_error [s]</th>" in text and "<th>rmse [Pa]</th>" in text
+    assert "<th>nrmse</th>" in text and "<th>t_end [s]</th>" in text

@@ -219,3 +219,69 @@ def test_cli_list_and_check(world):
     assert out.returncode == 0 and "enginetest" in out.stdout
     out = hydrosph(env, "check", "enginetest", "--sweep")
     assert out.returncode == 0 and "c0_20/dp_0.01" in out.stdout
+
+
+def test_study_given_by_path_gets_its_report(world):
+    # A study outside studies/ (`hydrosph study ./my_study`, as the CLI help offers) ran
+    # every stage and then its report job looked the name up under studies/ and refused
+    # it ("study refused, nothing ran"), so the workflow stopped after all the work.
+    tmp, env = world
+    own = make_study(tmp / "elsewhere", name="mystudy") / "mystudy"
+    out = hydrosph(env, "study", str(own), "--no-progress")
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert (tmp / "reports" / "mystudy" / "index.html").exists()
+    out = hydrosph(env, "report", str(own))
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "1/1 runs ok" in out.stdout
+
+
+def test_report_of_unfinished_runs_is_a_message(world):
+    # `hydrosph report` after `--until preprocess` (or an interruption) ended in the
+    # traceback of ReportError "status 'incomplete' is not 'ok' or 'failed'"
+    tmp, env = world
+    out = hydrosph(env, "study", "enginetest", "--until", "preprocess", "--no-progress")
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "0/1 runs ok (1 stopped before the end)." in out.stdout
+    out = hydrosph(env, "report", "enginetest")
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert out.stderr.startswith("hydrosph report: cannot build the report:\n")
+    assert "run 'base' is not finished (stopped before stage solve)" in out.stderr
+    assert not (tmp / "reports" / "enginetest").exists()
+
+
+def test_a_new_comparison_window_or_note_redoes_the_validation_only(world):
+    # params.json, the preprocess rule's input, holds the lab spec and the note too:
+    # editing a comparison's window or the profile's note redid the preprocess and the
+    # solve (hours on a GPU) for what only the validate stage and the report read
+    tmp, env = world
+    assert hydrosph(env, "study", "enginetest", "--no-progress").returncode == 0
+    runs = tmp / "runs" / "enginetest"
+    solved = (runs / "base" / "solve.json").stat().st_mtime
+    validated = (runs / "base" / "validate.json").stat().st_mtime
+    calls = len(solver_calls(tmp))
+    code = stamps(runs)
+    study = tmp / "studies" / "enginetest" / "study.yaml"
+    study.write_text(
+        study.read_text()
+        .replace("sim: {quantity: level, probe: g1}", "sim: {quantity: level, probe: g1}\n"
+                 "      window: [0.1, 0.4]", 1)
+        .replace("  quick:\n    backend: cpu", "  quick:\n    note: edited\n    backend: cpu", 1)
+    )  # fmt: skip
+    out = hydrosph(env, "study", "enginetest", "--no-progress")
+    assert out.returncode == 0, out.stdout + out.stderr
+    skip_if_code_changed(runs, code)
+    assert len(solver_calls(tmp)) == calls
+    assert (runs / "base" / "solve.json").stat().st_mtime == solved
+    assert (runs / "base" / "validate.json").stat().st_mtime > validated
+    metrics = json.loads((runs / "base" / "metrics.json").read_text())
+    assert metrics["comparisons"]["g1"]["t_end"] <= 0.4 + 1e-9
+    assert "edited" in (tmp / "reports" / "enginetest" / "index.html").read_text()
+
+
+def test_a_refused_site_profile_writes_nothing(world, tmp_path):
+    # "study refused, nothing ran" came after the run folders and runs.json were written
+    tmp, env = world
+    out = hydrosph(env, "sweep", "enginetest", "--executor", "slurm", "--site-profile",
+                   str(tmp_path / "nowhere"))  # fmt: skip
+    assert out.returncode == 2 and "no config.yaml" in out.stderr
+    assert not (tmp / "runs").exists()
