@@ -201,18 +201,7 @@ def _merge(base: dict, overlay: dict, base_org: dict, over_org: dict, prefix: tu
 
 def _field_names_at(loc: tuple) -> list[str] | None:
     """The keys a model accepts at ``loc`` (for 'unknown key' messages)."""
-    tp: Any = Study
-    for part in loc:
-        tp = _unwrap(tp)
-        if isinstance(tp, type) and issubclass(tp, BaseModel):
-            if part not in tp.model_fields:
-                return None
-            tp = tp.model_fields[part].annotation
-        elif typing.get_origin(tp) is dict:
-            tp = typing.get_args(tp)[1]
-        else:
-            return None
-    tp = _unwrap(tp)
+    tp = _annotation_at(loc)
     if isinstance(tp, type) and issubclass(tp, BaseModel):
         return list(tp.model_fields)
     return None
