@@ -16,6 +16,7 @@ from pathlib import Path
 from xml.sax.saxutils import escape
 
 import numpy as np
+from hydrosph.files import give_plain_mode
 
 from .results import FRAME_FIELDS, open_results
 
@@ -37,10 +38,7 @@ class XdmfCheckError(ValueError):
 def _atomic_write_text(path: Path, text: str) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".part")
     try:
-        # mkstemp makes it 0600; an XDMF index is opened by others' ParaView too
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        give_plain_mode(tmp)  # an XDMF index is opened by others' ParaView too
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
         os.replace(tmp, path)

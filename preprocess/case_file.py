@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
+from hydrosph.files import give_plain_mode
 
 from .errors import PreprocessError, fmt
 
@@ -790,11 +791,7 @@ def write_case_file(
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(path)}.", suffix=".part", dir=folder)
     os.close(fd)
-    # mkstemp makes it 0600: case.h5 is read by colleagues and jobs of other accounts
-    # too, so it gets the mode of a plainly created file
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    give_plain_mode(tmp)  # mkstemp's 0600 would keep colleagues out of case.h5
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs["schema"] = SCHEMA

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 from hydrosph import __version__
+from hydrosph.files import give_plain_mode
 from hydrosph.postprocess import figures
 from hydrosph.postprocess.derived import time_average
 from hydrosph.postprocess.results import Results
@@ -243,11 +244,7 @@ def build_report(
         )  # fmt: skip
         (tmp / "index.html").write_text(page, encoding="utf-8")
         _summary_csv(tmp / "summary.csv", runs, comps, metrics)
-        # mkdtemp makes the folder 0700: the report is for colleagues too, so it gets
-        # the mode of a plain mkdir
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o777 & ~umask)
+        give_plain_mode(tmp, directory=True)  # the report is for colleagues too
         old = None
         if out_dir.exists():
             old = out_dir.with_name(f".{out_dir.name}.old-{os.getpid()}")
