@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from hydrosph.files import give_plain_mode
 from hydrosph.postprocess.derived import front_position, gauge_depth
 from hydrosph.postprocess.probes_nc import open_probes
 from hydrosph.postprocess.results import Results, open_results
@@ -528,6 +529,7 @@ def write_run_metrics(
     data = compute_run_metrics(results_path, lab_spec, parameters=parameters, config=config)
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=out.name + ".", suffix=".part")
     try:
+        give_plain_mode(tmp)  # as case.h5 and the report: read by colleagues too
         with os.fdopen(fd, "w") as f:
             json.dump(data, f, indent=2, allow_nan=True)
             f.write("\n")

@@ -51,6 +51,13 @@ def test_probes_nc_source_gives_the_same_numbers(runs, tmp_path):
     assert json.loads(out.read_text())["comparisons"]["sensor2"]["rmse"] == pytest.approx(a["rmse"])
 
 
+def test_metrics_file_gets_a_plain_files_mode(runs, tmp_path):
+    # mkstemp's 0600 survived the rename, as it did for case.h5 and the XDMF index
+    out = write_run_metrics(runs[1]["results"], {"comparisons": [SENSOR2]}, tmp_path / "m.json")
+    (tmp_path / "plain").write_text("")
+    assert out.stat().st_mode == (tmp_path / "plain").stat().st_mode
+
+
 def test_missing_probe_is_named(runs):
     spec = {"comparisons": [dict(SENSOR2, sim={"quantity": "pressure", "probe": "S9"})]}
     with pytest.raises(LabSpecError, match=r"probe 'S9' not among the points \['S2'\]"):
